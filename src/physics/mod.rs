@@ -1,1 +1,3 @@
-//! placeholder
+//! Physics: the elements of the ring-pack model and their residuals. No solver, no I/O.
+
+pub mod params;

@@ -1,1 +1,3 @@
-//! placeholder
+//! The simulation driver shared by `ringpack simulate` and the ROS node.
+
+pub mod params;
