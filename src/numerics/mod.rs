@@ -1,6 +1,10 @@
 //! Numerics: sparse LU, Newton's method with a line search, implicit time stepping.
 //!
-//! Nothing here knows about rings or grooves: the model is seen through
-//! [`crate::numerics::problem::Problem`] (residual, Jacobian values, sparsity pattern).
+//! Nothing here knows about rings or grooves: a model is seen through
+//! [`newton::NonlinearSystem`] (residual, Jacobian entries, projection, scales) and
+//! [`stepper::StepProblem`] (set up one implicit step).
 
+pub mod newton;
 pub mod params;
+pub mod sparse;
+pub mod stepper;

@@ -1,3 +1,5 @@
 //! The simulation driver shared by `ringpack simulate` and the ROS node.
 
+pub mod model;
 pub mod params;
+pub mod simulation;

@@ -1,0 +1,359 @@
+//! Newton's method with a globally convergent backtracking line search (thesis 2.3.4.1,
+//! Numerical Recipes `lnsrch`) on a scaled system, with the sparse LU of [`super::sparse`].
+//!
+//! The system is solved in normalised form (thesis 2.3.1): unknowns divided by their
+//! scales `u`, residual rows by their scales `s`, so one tolerance fits every row. Each
+//! iterate is projected onto the physical set (the system's `project`), which keeps oil
+//! fractions in [0, 1] and pressures positive.
+
+use super::sparse::{LinearError, SparseLu};
+use crate::physics::assembly::{NoJacobian, PatternRecorder, Sink};
+use std::time::{Duration, Instant};
+
+/// A square nonlinear system `R(y) = 0` with its Jacobian, as the solver sees it.
+pub trait NonlinearSystem {
+    /// Why an evaluation can be rejected.
+    type Error: std::fmt::Display;
+    /// Number of unknowns.
+    fn len(&self) -> usize;
+    /// Whether the system is empty.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Residual at `y` into `r` (physical units) and, if the sink wants them, the
+    /// Jacobian entries. The sequence of `add` calls must not depend on `y`.
+    fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), Self::Error>;
+    /// Map an iterate onto the physical set, in place.
+    fn project(&self, y: &mut [f64]);
+    /// Scales of the unknowns and of the residual rows.
+    fn scales(&self, unknown: &mut [f64], residual: &mut [f64]);
+}
+
+/// Newton settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonSettings {
+    /// Converged when the scaled residual's max norm is below this.
+    pub tolerance: f64,
+    /// Iterations before giving up.
+    pub max_iterations: usize,
+    /// Smallest line-search fraction before giving up.
+    pub min_step_fraction: f64,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            max_iterations: 12,
+            min_step_fraction: 1e-4,
+        }
+    }
+}
+
+/// Why Newton did not converge.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NewtonError {
+    /// The residual could not be evaluated.
+    #[error("residual evaluation rejected: {0}")]
+    Eval(String),
+    /// The linear solve failed.
+    #[error(transparent)]
+    Linear(#[from] LinearError),
+    /// Iterations ran out.
+    #[error("no convergence in {iterations} iterations (scaled residual {residual:.3e}, worst row {worst_row})")]
+    NoConvergence {
+        /// Iterations done.
+        iterations: usize,
+        /// Final scaled residual max norm.
+        residual: f64,
+        /// Row with the largest scaled residual.
+        worst_row: usize,
+    },
+    /// The line search could not reduce the residual.
+    #[error("line search failed (scaled residual {residual:.3e}, worst row {worst_row})")]
+    LineSearch {
+        /// Scaled residual max norm at the last accepted iterate.
+        residual: f64,
+        /// Row with the largest scaled residual.
+        worst_row: usize,
+    },
+}
+
+/// Work counters and timings, cumulative.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NewtonStats {
+    /// Newton solves attempted.
+    pub solves: u64,
+    /// Newton iterations.
+    pub iterations: u64,
+    /// Residual evaluations (with or without Jacobian).
+    pub evaluations: u64,
+    /// Numeric factorisations.
+    pub factorisations: u64,
+    /// Line-search backtracks.
+    pub backtracks: u64,
+    /// Time spent evaluating residuals and Jacobians.
+    pub assembly: Duration,
+    /// Time spent in numeric LU factorisation.
+    pub factorisation: Duration,
+    /// Time spent in triangular solves.
+    pub solve: Duration,
+}
+
+/// Newton solver with its preallocated workspace.
+#[derive(Debug)]
+pub struct Newton {
+    /// Settings.
+    pub settings: NewtonSettings,
+    /// Counters.
+    pub stats: NewtonStats,
+    lu: Option<SparseLu>,
+    r: Vec<f64>,
+    r_trial: Vec<f64>,
+    dy: Vec<f64>,
+    y_trial: Vec<f64>,
+    u: Vec<f64>,
+    s: Vec<f64>,
+}
+
+fn max_norm(r: &[f64], s: &[f64]) -> (f64, usize) {
+    let mut m = 0.0;
+    let mut at = 0;
+    for (k, (&v, &sc)) in r.iter().zip(s).enumerate() {
+        let a = (v / sc).abs();
+        if a > m || a.is_nan() {
+            m = a;
+            at = k;
+        }
+    }
+    (m, at)
+}
+
+fn half_sq(r: &[f64], s: &[f64]) -> f64 {
+    0.5 * r
+        .iter()
+        .zip(s)
+        .map(|(v, sc)| (v / sc) * (v / sc))
+        .sum::<f64>()
+}
+
+impl Newton {
+    /// A solver with the given settings; the pattern is recorded at the first solve.
+    pub fn new(settings: NewtonSettings) -> Self {
+        Self {
+            settings,
+            stats: NewtonStats::default(),
+            lu: None,
+            r: Vec::new(),
+            r_trial: Vec::new(),
+            dy: Vec::new(),
+            y_trial: Vec::new(),
+            u: Vec::new(),
+            s: Vec::new(),
+        }
+    }
+
+    /// The sparse matrix (after the first solve).
+    pub fn matrix(&self) -> Option<&SparseLu> {
+        self.lu.as_ref()
+    }
+
+    fn ensure<P: NonlinearSystem>(&mut self, sys: &mut P, y: &[f64]) -> Result<(), NewtonError> {
+        let n = sys.len();
+        if self.lu.as_ref().is_some_and(|lu| lu.dim() == n) {
+            return Ok(());
+        }
+        self.r = vec![0.0; n];
+        self.r_trial = vec![0.0; n];
+        self.dy = vec![0.0; n];
+        self.y_trial = vec![0.0; n];
+        self.u = vec![1.0; n];
+        self.s = vec![1.0; n];
+        let mut rec = PatternRecorder::default();
+        sys.eval(y, &mut self.r, &mut rec)
+            .map_err(|e| NewtonError::Eval(e.to_string()))?;
+        self.lu = Some(SparseLu::new(n, &rec.entries)?);
+        Ok(())
+    }
+
+    fn eval_with_jacobian<P: NonlinearSystem>(
+        &mut self,
+        sys: &mut P,
+        y: &[f64],
+        into_trial: bool,
+    ) -> Result<(), NewtonError> {
+        let t = Instant::now();
+        let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
+        let mut w = lu.writer();
+        let r = if into_trial {
+            &mut self.r_trial
+        } else {
+            &mut self.r
+        };
+        let res = sys.eval(y, r, &mut w);
+        self.stats.evaluations += 1;
+        self.stats.assembly += t.elapsed();
+        res.map_err(|e| NewtonError::Eval(e.to_string()))
+    }
+
+    /// Solve `R(y) = 0` starting from `y` (overwritten with the solution). Returns the
+    /// number of iterations.
+    pub fn solve<P: NonlinearSystem>(
+        &mut self,
+        sys: &mut P,
+        y: &mut [f64],
+    ) -> Result<usize, NewtonError> {
+        self.ensure(sys, y)?;
+        self.stats.solves += 1;
+        sys.scales(&mut self.u, &mut self.s);
+        sys.project(y);
+        self.eval_with_jacobian(sys, y, false)?;
+        let mut f = half_sq(&self.r, &self.s);
+        let tol = self.settings.tolerance;
+        for it in 0..self.settings.max_iterations {
+            let (norm, worst) = max_norm(&self.r, &self.s);
+            if !norm.is_finite() {
+                return Err(NewtonError::Eval(format!(
+                    "non-finite residual in row {worst}"
+                )));
+            }
+            if norm < tol {
+                return Ok(it);
+            }
+            self.stats.iterations += 1;
+            // Newton direction in scaled variables: J_s dx = -r_s, dy = u dx.
+            let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
+            lu.scale(&self.s, &self.u);
+            let t = Instant::now();
+            lu.factorise()?;
+            self.stats.factorisations += 1;
+            self.stats.factorisation += t.elapsed();
+            for k in 0..self.dy.len() {
+                self.dy[k] = -self.r[k] / self.s[k];
+            }
+            let t = Instant::now();
+            lu.solve_in_place(&mut self.dy)?;
+            self.stats.solve += t.elapsed();
+            for k in 0..self.dy.len() {
+                self.dy[k] *= self.u[k];
+            }
+            // Line search on f = |r_s|^2 / 2; the Newton direction has slope -2 f.
+            let mut lambda = 1.0;
+            let mut accepted = false;
+            let mut with_jac = true;
+            while lambda >= self.settings.min_step_fraction {
+                for k in 0..y.len() {
+                    self.y_trial[k] = y[k] + lambda * self.dy[k];
+                }
+                sys.project(&mut self.y_trial);
+                let ok = if with_jac {
+                    let yt = std::mem::take(&mut self.y_trial);
+                    let res = self.eval_with_jacobian(sys, &yt, true);
+                    self.y_trial = yt;
+                    res.is_ok()
+                } else {
+                    let t = Instant::now();
+                    let res = sys.eval(&self.y_trial, &mut self.r_trial, &mut NoJacobian);
+                    self.stats.evaluations += 1;
+                    self.stats.assembly += t.elapsed();
+                    res.is_ok()
+                };
+                let f_trial = if ok {
+                    half_sq(&self.r_trial, &self.s)
+                } else {
+                    f64::INFINITY
+                };
+                if f_trial.is_finite() && f_trial <= f * (1.0 - 2e-4 * lambda) {
+                    accepted = true;
+                    f = f_trial;
+                    break;
+                }
+                // backtrack to the minimum of the quadratic through f(0), f'(0) = -2 f and
+                // f(lambda), kept within [0.1, 0.5] lambda
+                self.stats.backtracks += 1;
+                let next = if f_trial.is_finite() {
+                    f * lambda * lambda / (f_trial - f + 2.0 * f * lambda)
+                } else {
+                    0.1 * lambda
+                };
+                lambda = next.clamp(0.1 * lambda, 0.5 * lambda);
+                with_jac = false;
+            }
+            if !accepted {
+                let (residual, worst_row) = max_norm(&self.r, &self.s);
+                return Err(NewtonError::LineSearch {
+                    residual,
+                    worst_row,
+                });
+            }
+            y.copy_from_slice(&self.y_trial);
+            std::mem::swap(&mut self.r, &mut self.r_trial);
+            if !with_jac {
+                // the accepted trial was residual-only: refresh the Jacobian there
+                let yc = y.to_vec();
+                self.eval_with_jacobian(sys, &yc, false)?;
+            }
+        }
+        let (residual, worst_row) = max_norm(&self.r, &self.s);
+        if residual < tol {
+            return Ok(self.settings.max_iterations);
+        }
+        Err(NewtonError::NoConvergence {
+            iterations: self.settings.max_iterations,
+            residual,
+            worst_row,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// x^2 - 2 = 0, y^3 - x = 0, with y kept >= 0.
+    struct Toy;
+    impl NonlinearSystem for Toy {
+        type Error = String;
+        fn len(&self) -> usize {
+            2
+        }
+        fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), String> {
+            r[0] = y[0] * y[0] - 2.0;
+            r[1] = y[1] * y[1] * y[1] - y[0];
+            jac.add(0, 0, 2.0 * y[0]);
+            jac.add(1, 0, -1.0);
+            jac.add(1, 1, 3.0 * y[1] * y[1]);
+            Ok(())
+        }
+        fn project(&self, y: &mut [f64]) {
+            y[1] = y[1].max(0.0);
+        }
+        fn scales(&self, u: &mut [f64], s: &mut [f64]) {
+            u.iter_mut().for_each(|v| *v = 1.0);
+            s.iter_mut().for_each(|v| *v = 1.0);
+        }
+    }
+
+    #[test]
+    fn converges_quadratically_on_a_toy_system() {
+        let mut n = Newton::new(NewtonSettings::default());
+        let mut y = [1.0, 1.0];
+        let it = n.solve(&mut Toy, &mut y).unwrap();
+        assert!((y[0] - 2f64.sqrt()).abs() < 1e-10);
+        assert!((y[1] - 2f64.sqrt().cbrt()).abs() < 1e-10);
+        assert!(it <= 8, "{it}");
+    }
+
+    #[test]
+    fn reports_failure_as_a_typed_error() {
+        let mut n = Newton::new(NewtonSettings {
+            max_iterations: 1,
+            ..Default::default()
+        });
+        let mut y = [100.0, 5.0];
+        assert!(matches!(
+            n.solve(&mut Toy, &mut y),
+            Err(NewtonError::NoConvergence { .. })
+        ));
+    }
+}

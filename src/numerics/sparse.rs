@@ -1,0 +1,265 @@
+//! Sparse Jacobian storage and its LU factorisation with faer.
+//!
+//! The sparsity pattern is recorded once from the sequence of `add` calls of one
+//! evaluation ([`crate::physics::assembly::PatternRecorder`]); each later evaluation
+//! replays values into fixed CSC slots ([`SlotWriter`]). The symbolic factorisation (column
+//! ordering, elimination structure) is computed once for the pattern and reused; the
+//! numeric factorisation and the solve use preallocated scratch, so the Newton loop does
+//! not allocate.
+
+use crate::physics::assembly::Sink;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
+
+/// Why a linear solve failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinearError {
+    /// The symbolic analysis failed (out of memory or a malformed pattern).
+    #[error("symbolic LU analysis failed: {0}")]
+    Symbolic(String),
+    /// The numeric factorisation failed: the Jacobian is singular.
+    #[error("the Jacobian is singular (LU failed: {0})")]
+    Singular(String),
+    /// The solution contains NaN or infinity.
+    #[error("the linear solve produced a non-finite value")]
+    NonFinite,
+}
+
+/// A square sparse matrix in CSC form with a fixed pattern and its LU factors.
+pub struct SparseLu {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// CSC slot of each recorded `add` call, in call order.
+    slot: Vec<usize>,
+    /// Row and column of each CSC slot.
+    slot_row: Vec<usize>,
+    slot_col: Vec<usize>,
+    /// Values, CSC order.
+    pub values: Vec<f64>,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    factorised: bool,
+    stack: MemBuffer,
+}
+
+impl std::fmt::Debug for SparseLu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseLu")
+            .field("n", &self.n)
+            .field("nnz", &self.row_idx.len())
+            .finish()
+    }
+}
+
+impl SparseLu {
+    /// Build the pattern from recorded `(row, col)` calls and analyse it symbolically.
+    pub fn new(n: usize, entries: &[(usize, usize)]) -> Result<Self, LinearError> {
+        let mut pairs: Vec<(usize, usize)> = entries.iter().map(|&(r, c)| (c, r)).collect();
+        // every diagonal entry is in the pattern, so pivoting has room to work
+        pairs.extend((0..n).map(|i| (i, i)));
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(pairs.len());
+        let mut slot_row = Vec::with_capacity(pairs.len());
+        let mut slot_col = Vec::with_capacity(pairs.len());
+        for &(c, r) in &pairs {
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
+            slot_row.push(r);
+            slot_col.push(c);
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let slot = entries
+            .iter()
+            .map(|&(r, c)| {
+                let range = col_ptr[c]..col_ptr[c + 1];
+                let pos = row_idx[range.clone()].binary_search(&r).unwrap_or(0);
+                range.start + pos
+            })
+            .collect();
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_lu(sym, Default::default())
+            .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let stack = MemBuffer::try_new(req).map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
+        let nnz = row_idx.len();
+        Ok(Self {
+            n,
+            col_ptr,
+            row_idx,
+            slot,
+            slot_row,
+            slot_col,
+            values: vec![0.0; nnz],
+            symbolic,
+            numeric: NumericLu::new(),
+            factorised: false,
+            stack,
+        })
+    }
+
+    /// Dimension.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Stored entries.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Zero the values and return a sink that replays the recorded call sequence.
+    pub fn writer(&mut self) -> SlotWriter<'_> {
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        self.factorised = false;
+        SlotWriter {
+            values: &mut self.values,
+            slot: &self.slot,
+            cursor: 0,
+        }
+    }
+
+    /// Scale the matrix to `diag(1/row_scale) J diag(col_scale)`.
+    pub fn scale(&mut self, row_scale: &[f64], col_scale: &[f64]) {
+        for (k, v) in self.values.iter_mut().enumerate() {
+            *v *= col_scale[self.slot_col[k]] / row_scale[self.slot_row[k]];
+        }
+    }
+
+    /// Numeric LU of the current values (the symbolic analysis is reused).
+    pub fn factorise(&mut self) -> Result<(), LinearError> {
+        let mat = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(
+                self.n,
+                self.n,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
+            &self.values,
+        );
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                mat,
+                Par::Seq,
+                MemStack::new(&mut self.stack),
+                Default::default(),
+            )
+            .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
+        self.factorised = true;
+        Ok(())
+    }
+
+    /// Solve `A x = b` in place with the last factorisation.
+    pub fn solve_in_place(&mut self, b: &mut [f64]) -> Result<(), LinearError> {
+        if !self.factorised {
+            self.factorise()?;
+        }
+        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        let rhs = MatMut::from_column_major_slice_mut(b, self.n, 1);
+        lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.stack));
+        if b.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LinearError::NonFinite)
+        }
+    }
+
+    /// `y = A x` with the current (possibly scaled) values.
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for c in 0..self.n {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                y[self.row_idx[k]] += self.values[k] * x[c];
+            }
+        }
+    }
+}
+
+/// Replays values into the slots recorded for the pattern.
+pub struct SlotWriter<'a> {
+    values: &'a mut [f64],
+    slot: &'a [usize],
+    cursor: usize,
+}
+
+impl SlotWriter<'_> {
+    /// Number of entries written so far (must equal the recorded count).
+    pub fn written(&self) -> usize {
+        self.cursor
+    }
+}
+
+impl Sink for SlotWriter<'_> {
+    #[inline]
+    fn add(&mut self, _row: usize, _col: usize, value: f64) {
+        let s = self.slot[self.cursor];
+        self.values[s] += value;
+        self.cursor += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::assembly::PatternRecorder;
+
+    #[test]
+    fn solves_a_small_unsymmetric_system_with_duplicates() {
+        // A = [[4, 1, 0], [2, 5, 1], [0, 3, 6]] written with a duplicate entry
+        let adds = [
+            (0, 0, 3.0),
+            (0, 0, 1.0),
+            (0, 1, 1.0),
+            (1, 0, 2.0),
+            (1, 1, 5.0),
+            (1, 2, 1.0),
+            (2, 1, 3.0),
+            (2, 2, 6.0),
+        ];
+        let mut rec = PatternRecorder::default();
+        for &(r, c, v) in &adds {
+            rec.add(r, c, v);
+        }
+        let mut lu = SparseLu::new(3, &rec.entries).unwrap();
+        {
+            let mut w = lu.writer();
+            for &(r, c, v) in &adds {
+                w.add(r, c, v);
+            }
+            assert_eq!(w.written(), adds.len());
+        }
+        let x = [1.0, -2.0, 0.5];
+        let mut b = [0.0; 3];
+        lu.mul_vec(&x, &mut b);
+        lu.factorise().unwrap();
+        lu.solve_in_place(&mut b).unwrap();
+        for k in 0..3 {
+            assert!((b[k] - x[k]).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn singular_matrix_is_an_error_not_a_panic() {
+        let entries = [(0, 0), (1, 0)];
+        let mut lu = SparseLu::new(2, &entries).unwrap();
+        {
+            let mut w = lu.writer();
+            w.add(0, 0, 1.0);
+            w.add(1, 0, 1.0);
+        }
+        let mut b = [1.0, 1.0];
+        let r = lu.factorise().and_then(|_| lu.solve_in_place(&mut b));
+        assert!(r.is_err());
+    }
+}

@@ -1,0 +1,348 @@
+//! Derived geometry (thesis 2.2.1.5, eqs. 2.21-2.24): flank grids and clearance profiles,
+//! volumes, ring mass and inertia, torsional stiffness, hot gap area.
+//!
+//! Clearances at the cell centres `x_j` (eq. 2.23) are linear in the ring's lift `z` and
+//! twist `alpha`:
+//!
+//! - lower flank: `h = z + alpha x + g_l(x)` (eq. 2.21 with `z = h_r - h_ring/2`),
+//! - upper flank: `h = (H_g - H_r) - z - alpha x + g_u(x)` (eq. 2.22),
+//!
+//! where `g` collects the fixed geometry: keystone mismatch and groove tilt
+//! (`g_l = x (kappa_g - kappa_r - theta)`, `g_u = x (kappa_g - kappa_r + theta)`) and the
+//! cuts at the flank ends. A rectangular ring in a square groove has `g = 0`.
+
+use super::layout::Side;
+use super::params::{Cut, LandParams, RingPackParams, RingParams};
+use super::props::{gas_viscosity_pa_s, oil_viscosity_pa_s};
+
+/// One flank clearance discretised into control volumes of equal width.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlankGeometry {
+    /// Which flank.
+    pub side: Side,
+    /// Cell width, m.
+    pub dx_m: f64,
+    /// Cell centres, m, ID to OD (eq. 2.23).
+    pub x_m: Vec<f64>,
+    /// Radial position of the ID end (the ring ID), m.
+    pub x_id_m: f64,
+    /// Radial position of the OD end (the land edge), m.
+    pub x_od_m: f64,
+    /// Clearance at each cell centre for zero lift and twist, m.
+    pub offset_m: Vec<f64>,
+    /// `dh/dz` for this flank: +1 (lower) or -1 (upper); `dh/dalpha = sign * x`.
+    pub sign: f64,
+    /// Clearance at `x = 0` for zero lift and twist, m.
+    pub base_m: f64,
+    /// d(clearance)/dx from keystone mismatch and groove tilt, dimensionless.
+    pub slope: f64,
+    /// Cut at the ID end.
+    pub id_cut: Cut,
+    /// Cut at the OD end.
+    pub od_cut: Cut,
+}
+
+impl FlankGeometry {
+    fn new(
+        side: Side,
+        x_id: f64,
+        x_od: f64,
+        cells: usize,
+        base: f64,
+        slope: f64,
+        id_cut: Cut,
+        od_cut: Cut,
+    ) -> Self {
+        let dx = (x_od - x_id) / cells as f64;
+        let x: Vec<f64> = (0..cells).map(|j| x_id + (j as f64 + 0.5) * dx).collect();
+        let offset = x
+            .iter()
+            .map(|&xj| {
+                base + slope * xj + cut_depth(id_cut, xj - x_id) + cut_depth(od_cut, x_od - xj)
+            })
+            .collect();
+        let sign = match side {
+            Side::Upper => -1.0,
+            Side::Lower => 1.0,
+        };
+        Self {
+            side,
+            dx_m: dx,
+            x_m: x,
+            x_id_m: x_id,
+            x_od_m: x_od,
+            offset_m: offset,
+            sign,
+            base_m: base,
+            slope,
+            id_cut,
+            od_cut,
+        }
+    }
+
+    /// Raw clearance at any radial position `x` (m) of the flank, m.
+    pub fn clearance_at(&self, x: f64, lift_m: f64, twist_rad: f64) -> f64 {
+        self.base_m
+            + self.slope * x
+            + cut_depth(self.id_cut, x - self.x_id_m)
+            + cut_depth(self.od_cut, self.x_od_m - x)
+            + self.sign * (lift_m + twist_rad * x)
+    }
+
+    /// Radial position of the middle of the flank overlap, m.
+    pub fn x_mid_m(&self) -> f64 {
+        0.5 * (self.x_id_m + self.x_od_m)
+    }
+
+    /// Number of control volumes.
+    pub fn cells(&self) -> usize {
+        self.x_m.len()
+    }
+
+    /// Radial overlap length of ring and groove flank, m.
+    pub fn length_m(&self) -> f64 {
+        self.x_od_m - self.x_id_m
+    }
+
+    /// Raw clearance at cell `j` for lift `z` (m) and twist `alpha` (rad), m.
+    pub fn clearance(&self, j: usize, lift_m: f64, twist_rad: f64) -> f64 {
+        self.offset_m[j] + self.sign * (lift_m + twist_rad * self.x_m[j])
+    }
+}
+
+/// Extra clearance of a cut at distance `d` from the end it belongs to.
+fn cut_depth(cut: Cut, d: f64) -> f64 {
+    if cut.length_m <= 0.0 || d >= cut.length_m {
+        0.0
+    } else {
+        cut.depth_m * (1.0 - d / cut.length_m)
+    }
+}
+
+/// Everything about one ring and its groove that does not change during a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingGeometry {
+    /// Ring mass per unit circumference, kg/m.
+    pub mass_per_length_kg_per_m: f64,
+    /// Ring moment of inertia about its centroid per unit circumference, kg m.
+    pub inertia_per_length_kg_m: f64,
+    /// Torsional stiffness per unit circumference (eq. 2.24), N m/(m rad) = N/rad.
+    pub torsional_stiffness_n_per_rad: f64,
+    /// Static twist, rad.
+    pub static_twist_rad: f64,
+    /// Ring radial width, m.
+    pub width_m: f64,
+    /// Ring axial height, m.
+    pub height_m: f64,
+    /// Groove height minus ring height at mid-width, m.
+    pub axial_clearance_m: f64,
+    /// Upper flank clearance.
+    pub upper: FlankGeometry,
+    /// Lower flank clearance.
+    pub lower: FlankGeometry,
+    /// Radial length of the upper ring flank outside the groove (sees the land above), m.
+    pub corner_upper_m: f64,
+    /// Radial length of the lower ring flank outside the groove (sees the land below), m.
+    pub corner_lower_m: f64,
+    /// Groove-back volume behind the ring ID (hot), m^3.
+    pub groove_back_volume_m3: f64,
+    /// Hot ring-gap flow area, m^2.
+    pub gap_area_m2: f64,
+    /// Gas temperature in the groove and its clearances, K.
+    pub groove_temperature_k: f64,
+    /// Oil viscosity at the groove temperature, Pa s.
+    pub oil_viscosity_pa_s: f64,
+    /// Gas viscosity at the groove temperature, Pa s.
+    pub gas_viscosity_pa_s: f64,
+    /// Radial wall load from the ring tension per unit circumference, N/m.
+    pub tension_load_n_per_m: f64,
+    /// Axial offset of the running-face contact point above the centroid, m.
+    pub face_contact_offset_m: f64,
+    /// Ring/liner friction coefficient.
+    pub friction_coefficient: f64,
+    /// Friction regularisation velocity, m/s.
+    pub friction_velocity_scale_m_per_s: f64,
+    /// Initial groove oil volume, m^3.
+    pub initial_oil_volume_m3: f64,
+}
+
+/// Torsional stiffness of a ring section, thesis eq. 2.24: `E b^3 ln(Do/Di) / (3 (Do + Di))`
+/// with `b` the axial height, per unit circumference of the centroid circle, N/rad.
+pub fn torsional_stiffness(
+    elastic_modulus_pa: f64,
+    height_m: f64,
+    outer_diameter_m: f64,
+    inner_diameter_m: f64,
+) -> f64 {
+    elastic_modulus_pa * height_m.powi(3) * (outer_diameter_m / inner_diameter_m).ln()
+        / (3.0 * (outer_diameter_m + inner_diameter_m))
+}
+
+/// Gas volume of a land (annulus between piston land and liner), m^3.
+pub fn land_volume_m3(bore_m: f64, land: &LandParams) -> f64 {
+    let r_liner = bore_m / 2.0 + land.bore_expansion_m;
+    let r_piston = bore_m / 2.0 - land.radial_clearance_m;
+    std::f64::consts::PI * (r_liner * r_liner - r_piston * r_piston) * land.height_m
+}
+
+impl RingGeometry {
+    /// Derive the geometry of `ring` whose upper flank opens to `land_above`.
+    pub fn new(
+        pack: &RingPackParams,
+        ring: &RingParams,
+        land_above: &LandParams,
+        cells: usize,
+    ) -> Self {
+        let b = ring.width_m;
+        let hr = ring.height_m;
+        let delta = ring.bore_expansion_m;
+        let half = 0.5 * b;
+        // The ring OD follows the hot liner; the piston (grooves, lands) stays put, so the
+        // overlap of ring and groove flank is ring width minus land clearance minus
+        // bore expansion (thesis 2.2.1.5).
+        let x_id = -half;
+        let x_od_upper = half - land_above.radial_clearance_m - delta;
+        let x_od_lower = half - ring.land_below.radial_clearance_m - delta;
+        let mismatch = ring.groove_keystone_angle_rad - ring.keystone_angle_rad;
+        let tilt = ring.groove_tilt_rad;
+        let clearance = ring.groove_height_m - hr;
+        let upper = FlankGeometry::new(
+            Side::Upper,
+            x_id,
+            x_od_upper,
+            cells,
+            clearance,
+            mismatch + tilt,
+            ring.upper_id_cut,
+            ring.upper_od_cut,
+        );
+        let lower = FlankGeometry::new(
+            Side::Lower,
+            x_id,
+            x_od_lower,
+            cells,
+            0.0,
+            mismatch - tilt,
+            ring.lower_id_cut,
+            ring.lower_od_cut,
+        );
+        let bore = pack.bore_m;
+        let r_od = bore / 2.0 + delta;
+        let r_id = r_od - b;
+        let r_root = bore / 2.0 - b - ring.groove_back_clearance_m;
+        let groove_back_volume =
+            std::f64::consts::PI * (r_id * r_id - r_root * r_root) * ring.groove_height_m;
+        let area = b * hr;
+        let rho = ring.density_kg_per_m3;
+        let gap_scale = (ring.end_gap_m + 2.0 * std::f64::consts::PI * delta) / ring.end_gap_m;
+        Self {
+            mass_per_length_kg_per_m: rho * area,
+            inertia_per_length_kg_m: rho * area * (b * b + hr * hr) / 12.0,
+            torsional_stiffness_n_per_rad: torsional_stiffness(
+                ring.elastic_modulus_pa,
+                hr,
+                2.0 * r_od,
+                2.0 * r_id,
+            ),
+            static_twist_rad: ring.static_twist_rad,
+            width_m: b,
+            height_m: hr,
+            axial_clearance_m: clearance,
+            corner_upper_m: half - x_od_upper,
+            corner_lower_m: half - x_od_lower,
+            upper,
+            lower,
+            groove_back_volume_m3: groove_back_volume,
+            gap_area_m2: ring.gap_area_m2 * gap_scale,
+            groove_temperature_k: ring.groove_temperature_k,
+            oil_viscosity_pa_s: oil_viscosity_pa_s(&pack.oil, ring.groove_temperature_k),
+            gas_viscosity_pa_s: gas_viscosity_pa_s(&pack.gas, ring.groove_temperature_k),
+            tension_load_n_per_m: 2.0 * ring.tension_n / bore,
+            face_contact_offset_m: ring.face_contact_offset_m,
+            friction_coefficient: ring.friction_coefficient,
+            friction_velocity_scale_m_per_s: ring.friction_velocity_scale_m_per_s,
+            initial_oil_volume_m3: ring.initial_groove_oil_fill * groove_back_volume,
+        }
+    }
+
+    /// The flank on `side`.
+    pub fn flank(&self, side: Side) -> &FlankGeometry {
+        match side {
+            Side::Upper => &self.upper,
+            Side::Lower => &self.lower,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn torsional_stiffness_tends_to_the_thin_ring_limit() {
+        // Thin ring: k = E I / R^2 with I = w b^3 / 12 (hoop strain -y alpha / R).
+        let (e, b, w, r): (f64, f64, f64, f64) = (2.0e11, 2.0e-3, 1.0e-4, 0.05);
+        let k = torsional_stiffness(e, b, 2.0 * (r + w / 2.0), 2.0 * (r - w / 2.0));
+        let thin = e * w * b.powi(3) / (12.0 * r * r);
+        assert!((k / thin - 1.0).abs() < 1e-5, "{k} vs {thin}");
+    }
+
+    #[test]
+    fn torsional_stiffness_equals_the_strain_energy_integral() {
+        // Energy per unit centroid length: 1/2 k a^2 = 1/2 E a^2 (b^3/12) ln(Ro/Ri) / Rc,
+        // with Rc = (Ro + Ri)/2; checked by numerical quadrature over the section.
+        let (e, b, ri, ro): (f64, f64, f64, f64) = (1.6e11, 3.0e-3, 0.0655, 0.070);
+        let n = 20_000;
+        let mut sum = 0.0;
+        for i in 0..n {
+            let r = ri + (i as f64 + 0.5) * (ro - ri) / n as f64;
+            sum += (ro - ri) / n as f64 / r;
+        }
+        let k_quad = e * b.powi(3) / 12.0 * sum / ((ro + ri) / 2.0);
+        let k = torsional_stiffness(e, b, 2.0 * ro, 2.0 * ri);
+        assert!((k / k_quad - 1.0).abs() < 1e-8);
+    }
+
+    #[test]
+    fn cuts_open_the_clearance_linearly_towards_the_end() {
+        let cut = Cut {
+            length_m: 1e-3,
+            depth_m: 10e-6,
+        };
+        assert_eq!(cut_depth(cut, 0.0), 10e-6);
+        assert!((cut_depth(cut, 0.5e-3) - 5e-6).abs() < 1e-18);
+        assert_eq!(cut_depth(cut, 1e-3), 0.0);
+        assert_eq!(cut_depth(Cut::NONE, 0.0), 0.0);
+    }
+
+    #[test]
+    fn flat_ring_in_square_groove_has_uniform_clearances() {
+        let g = FlankGeometry::new(
+            Side::Upper,
+            -2e-3,
+            1.5e-3,
+            10,
+            50e-6,
+            0.0,
+            Cut::NONE,
+            Cut::NONE,
+        );
+        for j in 0..10 {
+            assert!((g.clearance(j, 20e-6, 0.0) - 30e-6).abs() < 1e-18);
+        }
+        let l = FlankGeometry::new(
+            Side::Lower,
+            -2e-3,
+            1.5e-3,
+            10,
+            0.0,
+            0.0,
+            Cut::NONE,
+            Cut::NONE,
+        );
+        // positive twist lifts the OD: lower clearance grows with x, upper shrinks
+        assert!(l.clearance(9, 20e-6, 1e-3) > l.clearance(0, 20e-6, 1e-3));
+        assert!(g.clearance(9, 20e-6, 1e-3) < g.clearance(0, 20e-6, 1e-3));
+        assert!((l.x_m[0] - (-2e-3 + 0.175e-3)).abs() < 1e-15);
+    }
+}

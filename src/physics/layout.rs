@@ -1,0 +1,259 @@
+//! The named state layout: where every unknown of the coupled system lives.
+//!
+//! One vector holds all unknowns of one implicit step (thesis 2.2.2). Per ring, in pack
+//! order: lift, twist, lift rate, twist rate, groove oil volume, then the upper flank's
+//! control volumes and the lower flank's, each cell as the pair (pressure, oil fraction),
+//! ID to OD. After all rings come the unknown gas regions, top to bottom: groove 1,
+//! land 2, groove 2, land 3, ..., groove n (the land below the last ring is the crankcase,
+//! a boundary). Cells are interleaved so that every flank is a narrow band.
+//!
+//! Every element asks this layout for its indices; nothing else knows the numbers.
+
+/// Which flank clearance of a ring.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// Between the ring's upper flank and the groove's upper flank.
+    Upper,
+    /// Between the ring's lower flank and the groove's lower flank.
+    Lower,
+}
+
+impl Side {
+    /// Both sides, upper first.
+    pub const BOTH: [Side; 2] = [Side::Upper, Side::Lower];
+
+    /// `"upper"` or `"lower"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Upper => "upper",
+            Side::Lower => "lower",
+        }
+    }
+}
+
+/// A gas region adjacent to a ring: either a boundary with a given pressure or an
+/// unknown of the system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Region {
+    /// The cylinder (pressure from the input).
+    Cylinder,
+    /// The crankcase (pressure from the configuration).
+    Crankcase,
+    /// Unknown region number `k` (0 = groove 1, 1 = land 2, 2 = groove 2, ...).
+    Unknown(usize),
+}
+
+/// Indices of every unknown for `n_rings` rings with `cells` control volumes per flank.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Layout {
+    /// Number of rings.
+    pub n_rings: usize,
+    /// Control volumes per flank.
+    pub cells: usize,
+}
+
+/// Unknowns per ring ahead of its cells: lift, twist, lift rate, twist rate, oil volume.
+const RING_HEAD: usize = 5;
+
+impl Layout {
+    /// Layout for `n_rings` rings and `cells` control volumes per flank.
+    pub fn new(n_rings: usize, cells: usize) -> Self {
+        Self { n_rings, cells }
+    }
+
+    fn ring_block(&self) -> usize {
+        RING_HEAD + 4 * self.cells
+    }
+
+    fn ring_base(&self, ring: usize) -> usize {
+        ring * self.ring_block()
+    }
+
+    /// Total number of unknowns.
+    pub fn len(&self) -> usize {
+        self.n_rings * self.ring_block() + self.n_regions()
+    }
+
+    /// Always false: a layout has at least one ring.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Number of unknown gas regions (`2 n - 1`).
+    pub fn n_regions(&self) -> usize {
+        2 * self.n_rings - 1
+    }
+
+    /// Ring lift (m).
+    pub fn lift(&self, ring: usize) -> usize {
+        self.ring_base(ring)
+    }
+
+    /// Ring twist (rad).
+    pub fn twist(&self, ring: usize) -> usize {
+        self.ring_base(ring) + 1
+    }
+
+    /// Ring lift rate (m/s).
+    pub fn lift_rate(&self, ring: usize) -> usize {
+        self.ring_base(ring) + 2
+    }
+
+    /// Ring twist rate (rad/s).
+    pub fn twist_rate(&self, ring: usize) -> usize {
+        self.ring_base(ring) + 3
+    }
+
+    /// Oil volume in the groove back of a ring (m^3).
+    pub fn groove_oil(&self, ring: usize) -> usize {
+        self.ring_base(ring) + 4
+    }
+
+    fn cell_base(&self, ring: usize, side: Side, cell: usize) -> usize {
+        let flank = match side {
+            Side::Upper => 0,
+            Side::Lower => 1,
+        };
+        self.ring_base(ring) + RING_HEAD + 2 * (flank * self.cells + cell)
+    }
+
+    /// Mixture pressure of a control volume (Pa).
+    pub fn cell_pressure(&self, ring: usize, side: Side, cell: usize) -> usize {
+        self.cell_base(ring, side, cell)
+    }
+
+    /// Oil fraction of a control volume (dimensionless, [0, 1]).
+    pub fn cell_oil_fraction(&self, ring: usize, side: Side, cell: usize) -> usize {
+        self.cell_base(ring, side, cell) + 1
+    }
+
+    /// Index of unknown region `k`.
+    pub fn region(&self, k: usize) -> usize {
+        self.n_rings * self.ring_block() + k
+    }
+
+    /// The groove-back region of a ring.
+    pub fn groove_region(&self, ring: usize) -> Region {
+        Region::Unknown(2 * ring)
+    }
+
+    /// The land above a ring (the cylinder for the first).
+    pub fn region_above(&self, ring: usize) -> Region {
+        if ring == 0 {
+            Region::Cylinder
+        } else {
+            Region::Unknown(2 * ring - 1)
+        }
+    }
+
+    /// The land below a ring (the crankcase for the last).
+    pub fn region_below(&self, ring: usize) -> Region {
+        if ring + 1 == self.n_rings {
+            Region::Crankcase
+        } else {
+            Region::Unknown(2 * ring + 1)
+        }
+    }
+
+    /// The region an OD end of a flank opens to.
+    pub fn region_outside(&self, ring: usize, side: Side) -> Region {
+        match side {
+            Side::Upper => self.region_above(ring),
+            Side::Lower => self.region_below(ring),
+        }
+    }
+
+    /// Name of unknown region `k`: `groove_1`, `land_2`, `groove_2`, ...
+    pub fn region_name(&self, k: usize) -> String {
+        if k % 2 == 0 {
+            format!("groove_{}", k / 2 + 1)
+        } else {
+            format!("land_{}", k / 2 + 2)
+        }
+    }
+
+    /// Which kind of unknown an index is, for diagnostics.
+    pub fn describe(&self, index: usize) -> String {
+        let block = self.ring_block();
+        if index >= self.n_rings * block {
+            return format!(
+                "pressure of {}",
+                self.region_name(index - self.n_rings * block)
+            );
+        }
+        let ring = index / block;
+        let local = index % block;
+        match local {
+            0 => format!("ring {} lift", ring + 1),
+            1 => format!("ring {} twist", ring + 1),
+            2 => format!("ring {} lift rate", ring + 1),
+            3 => format!("ring {} twist rate", ring + 1),
+            4 => format!("ring {} groove oil volume", ring + 1),
+            _ => {
+                let c = (local - RING_HEAD) / 2;
+                let side = if c < self.cells { "upper" } else { "lower" };
+                let what = if (local - RING_HEAD) % 2 == 0 {
+                    "pressure"
+                } else {
+                    "oil fraction"
+                };
+                format!(
+                    "ring {} {} flank cell {} {}",
+                    ring + 1,
+                    side,
+                    c % self.cells,
+                    what
+                )
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_index_is_used_once() {
+        let l = Layout::new(3, 7);
+        let mut seen = vec![0u8; l.len()];
+        for r in 0..3 {
+            for i in [
+                l.lift(r),
+                l.twist(r),
+                l.lift_rate(r),
+                l.twist_rate(r),
+                l.groove_oil(r),
+            ] {
+                seen[i] += 1;
+            }
+            for s in Side::BOTH {
+                for c in 0..7 {
+                    seen[l.cell_pressure(r, s, c)] += 1;
+                    seen[l.cell_oil_fraction(r, s, c)] += 1;
+                }
+            }
+        }
+        for k in 0..l.n_regions() {
+            seen[l.region(k)] += 1;
+        }
+        assert!(seen.iter().all(|&n| n == 1));
+        assert_eq!(l.len(), 3 * (5 + 28) + 5);
+    }
+
+    #[test]
+    fn regions_follow_the_thesis_numbering() {
+        let l = Layout::new(3, 4);
+        assert_eq!(l.region_above(0), Region::Cylinder);
+        assert_eq!(l.groove_region(0), Region::Unknown(0));
+        assert_eq!(l.region_below(0), Region::Unknown(1));
+        assert_eq!(l.region_above(1), Region::Unknown(1));
+        assert_eq!(l.region_below(2), Region::Crankcase);
+        assert_eq!(l.region_name(3), "land_3");
+        assert_eq!(l.region_name(4), "groove_3");
+        assert_eq!(
+            l.describe(l.cell_oil_fraction(1, Side::Lower, 2)),
+            "ring 2 lower flank cell 2 oil fraction"
+        );
+    }
+}

@@ -1,0 +1,1032 @@
+//! The coupled ring-pack system of one implicit step (thesis 2.2.2, eqs. 2.20a-n):
+//! residual rows and Jacobian entries of every element at the indices of the
+//! [`Layout`], plus the outputs read off a state.
+//!
+//! Time discretisation is backward Euler for every equation, written as
+//! "storage now - storage before + dt * net outflow = 0", so that the sum of the residuals
+//! of all storage rows is exactly the change of the total inventory minus what crossed the
+//! outer boundaries: mass is conserved to the Newton tolerance and round-off.
+//!
+//! Rows: each control volume has its oil equation in the row of its oil fraction and its
+//! gas equation in the row of its pressure; a ring has its kinematic rows (lift, twist)
+//! and momentum rows (lift rate, twist rate); a groove has its oil-inventory row; every
+//! unknown region its gas-mass row.
+
+use super::assembly::Sink;
+use super::flank::{slot, smooth_floor, FlankBoundary, FlankEval, FlankFluids};
+use super::geometry::{land_volume_m3, RingGeometry};
+use super::layout::{Layout, Region, Side};
+use super::params::{Reservoirs, RingPackParams};
+use super::props::{FlowWithPartials, Orifice};
+use super::ring::{ring_loads, RingInputs, RingLoads};
+
+/// Boundary values at the end of a step, from the engine-cycle inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Boundary {
+    /// Cylinder pressure, Pa (absolute).
+    pub cylinder_pressure_pa: f64,
+    /// Piston velocity, m/s, positive towards the cylinder head.
+    pub piston_velocity_m_per_s: f64,
+    /// Piston acceleration, m/s^2, positive towards the cylinder head.
+    pub piston_acceleration_m_per_s2: f64,
+}
+
+/// Reference scales of the normalised system (thesis 2.3.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    /// Pressure scale `p_0`, Pa.
+    pub pressure_pa: f64,
+    /// Clearance scale `h_ref`, m.
+    pub clearance_m: f64,
+}
+
+impl Default for Scales {
+    fn default() -> Self {
+        Self {
+            pressure_pa: 1e5,
+            clearance_m: 1e-6,
+        }
+    }
+}
+
+/// Smallest pressure an iterate may take, Pa (projection inside Newton).
+pub const MIN_PRESSURE_PA: f64 = 1.0;
+
+/// Floor of the groove gas volume as a fraction of the groove-back volume (closure: an
+/// overfilled groove keeps a sliver of gas so its pressure stays defined).
+pub const MIN_GAS_VOLUME_FRACTION: f64 = 0.01;
+
+/// The ring pack: parameters, derived geometry and the layout. Reservoir heights can be
+/// changed between steps.
+#[derive(Debug, Clone)]
+pub struct RingPack {
+    /// The parameters it was built from.
+    pub params: RingPackParams,
+    /// Where every unknown lives.
+    pub layout: Layout,
+    /// Derived geometry per ring.
+    pub rings: Vec<RingGeometry>,
+    /// Current reservoir heights per ring (initially from the parameters).
+    pub reservoirs: Vec<Reservoirs>,
+    /// Volume of each unknown region, m^3 (for grooves: the whole groove back).
+    pub region_volume_m3: Vec<f64>,
+    /// Gas temperature of each unknown region, K.
+    pub region_temperature_k: Vec<f64>,
+    /// Normalisation.
+    pub scales: Scales,
+    orifice: Orifice,
+    circumference_m: f64,
+}
+
+/// Per-flank scratch of one evaluation.
+#[derive(Debug, Clone, Default)]
+struct RingScratch {
+    upper: FlankEval,
+    lower: FlankEval,
+    loads: RingLoads,
+    gap: Option<FlowWithPartials>,
+}
+
+impl RingScratch {
+    fn flank(&self, side: Side) -> &FlankEval {
+        match side {
+            Side::Upper => &self.upper,
+            Side::Lower => &self.lower,
+        }
+    }
+}
+
+/// Everything the outputs need about one state.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RingObservation {
+    /// Lift, m.
+    pub lift_m: f64,
+    /// Twist, rad.
+    pub twist_rad: f64,
+    /// Lift rate, m/s.
+    pub lift_rate_m_per_s: f64,
+    /// Twist rate, rad/s.
+    pub twist_rate_rad_per_s: f64,
+    /// All load terms.
+    pub loads: RingLoads,
+    /// Floored clearance at the end cells [TOD, TID, BID, BOD], m.
+    pub end_clearance_m: [f64; 4],
+    /// Oil film thickness `phi h` at the end cells [TOD, TID, BID, BOD], m.
+    pub end_oil_film_m: [f64; 4],
+    /// Raw clearance at mid-flank [upper, lower], m.
+    pub mid_clearance_m: [f64; 2],
+    /// Oil mass flow into the flank clearances from each reservoir [TOD, TID, BID, BOD], kg/s.
+    pub reservoir_oil_flow_kg_per_s: [f64; 4],
+    /// Oil in the groove back, kg.
+    pub groove_oil_kg: f64,
+    /// Rate of change of the groove oil, kg/s.
+    pub groove_fill_rate_kg_per_s: f64,
+    /// Gas through the ring gap from the land above to the land below, kg/s.
+    pub gap_flow_kg_per_s: f64,
+    /// Gas from the land above into the upper flank (at its OD end), kg/s.
+    pub upper_flank_in_kg_per_s: f64,
+    /// Gas from the upper flank into the groove back (at its ID end), kg/s.
+    pub upper_flank_out_kg_per_s: f64,
+    /// Gas from the groove back into the lower flank (at its ID end), kg/s.
+    pub lower_flank_in_kg_per_s: f64,
+    /// Gas from the lower flank into the land below (at its OD end), kg/s.
+    pub lower_flank_out_kg_per_s: f64,
+    /// Gas in the two flank clearances, kg.
+    pub flank_gas_kg: f64,
+    /// Oil in the two flank clearances, kg.
+    pub flank_oil_kg: f64,
+    /// Whether asperity contact acts on [upper, lower] flank.
+    pub contact: [bool; 2],
+}
+
+/// Outputs read off a state.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Observation {
+    /// Per ring, pack order.
+    pub rings: Vec<RingObservation>,
+    /// Pressure of every unknown region, Pa.
+    pub region_pressure_pa: Vec<f64>,
+    /// Gas mass of every unknown region, kg.
+    pub region_gas_kg: Vec<f64>,
+    /// Gas from the cylinder into the pack (gap and upper flank of ring 1), kg/s.
+    pub cylinder_outflow_kg_per_s: f64,
+    /// Gas from the pack into the crankcase (blowby), kg/s.
+    pub blowby_kg_per_s: f64,
+    /// Total gas inside the pack (regions and clearances), kg.
+    pub gas_inventory_kg: f64,
+    /// Total oil inside the pack (clearances and groove backs), kg.
+    pub oil_inventory_kg: f64,
+    /// Oil entering the pack through the outer reservoirs (TOD and BOD of every ring), kg/s.
+    pub oil_boundary_inflow_kg_per_s: f64,
+}
+
+impl RingPack {
+    /// Build the pack with `cells` control volumes per flank.
+    pub fn new(params: RingPackParams, cells: usize) -> Self {
+        let n = params.rings.len();
+        let layout = Layout::new(n, cells);
+        let mut rings = Vec::with_capacity(n);
+        for (i, r) in params.rings.iter().enumerate() {
+            let above = if i == 0 {
+                &params.top_land
+            } else {
+                &params.rings[i - 1].land_below
+            };
+            rings.push(RingGeometry::new(&params, r, above, cells));
+        }
+        let mut vol = Vec::new();
+        let mut temp = Vec::new();
+        for k in 0..layout.n_regions() {
+            let i = k / 2;
+            if k % 2 == 0 {
+                vol.push(rings[i].groove_back_volume_m3);
+                temp.push(rings[i].groove_temperature_k);
+            } else {
+                let land = &params.rings[i].land_below;
+                vol.push(land_volume_m3(params.bore_m, land));
+                temp.push(land.temperature_k);
+            }
+        }
+        let reservoirs = params.rings.iter().map(|r| r.reservoirs).collect();
+        let orifice = Orifice {
+            gamma: params.gas.heat_capacity_ratio,
+            gas_constant: params.gas.gas_constant_j_per_kg_k,
+        };
+        let circumference_m = std::f64::consts::PI * params.bore_m;
+        Self {
+            layout,
+            rings,
+            reservoirs,
+            region_volume_m3: vol,
+            region_temperature_k: temp,
+            scales: Scales::default(),
+            orifice,
+            circumference_m,
+            params,
+        }
+    }
+
+    /// Number of unknowns.
+    pub fn len(&self) -> usize {
+        self.layout.len()
+    }
+
+    /// Always false.
+    pub fn is_empty(&self) -> bool {
+        self.layout.is_empty()
+    }
+
+    /// `pi B`: circumference used to turn per-unit-circumference flows into totals, m.
+    pub fn circumference_m(&self) -> f64 {
+        self.circumference_m
+    }
+
+    fn rt(&self, temperature_k: f64) -> f64 {
+        self.params.gas.gas_constant_j_per_kg_k * temperature_k
+    }
+
+    fn fluids(&self, ring: usize) -> FlankFluids {
+        let g = &self.rings[ring];
+        FlankFluids {
+            oil_viscosity_pa_s: g.oil_viscosity_pa_s,
+            gas_viscosity_pa_s: g.gas_viscosity_pa_s,
+            rt_j_per_kg: self.rt(g.groove_temperature_k),
+        }
+    }
+
+    /// Pressure of a region in state `y`.
+    pub fn region_pressure(&self, y: &[f64], region: Region, bc: &Boundary) -> f64 {
+        match region {
+            Region::Cylinder => bc.cylinder_pressure_pa,
+            Region::Crankcase => self.params.crankcase_pressure_pa,
+            Region::Unknown(k) => y[self.layout.region(k)],
+        }
+    }
+
+    fn region_col(&self, region: Region) -> Option<usize> {
+        match region {
+            Region::Unknown(k) => Some(self.layout.region(k)),
+            _ => None,
+        }
+    }
+
+    fn region_temperature(&self, region: Region) -> f64 {
+        match region {
+            Region::Cylinder => self.params.top_land.temperature_k,
+            Region::Crankcase => self.params.crankcase_temperature_k,
+            Region::Unknown(k) => self.region_temperature_k[k],
+        }
+    }
+
+    /// Gas volume of groove `ring` holding `oil_m3` of oil, m^3, and its derivative.
+    fn groove_gas_volume(&self, ring: usize, oil_m3: f64) -> (f64, f64) {
+        let v = self.rings[ring].groove_back_volume_m3;
+        let (g, dg) = smooth_floor(v - oil_m3, MIN_GAS_VOLUME_FRACTION * v);
+        (g, -dg)
+    }
+
+    fn reservoir_pair(&self, ring: usize, side: Side) -> (f64, f64) {
+        let r = &self.reservoirs[ring];
+        match side {
+            Side::Upper => (r.tid_m, r.tod_m),
+            Side::Lower => (r.bid_m, r.bod_m),
+        }
+    }
+
+    /// The initial state: each ring resting on its lower oil film with its static twist,
+    /// pressures at the crankcase value, flank oil interpolated between the reservoirs,
+    /// grooves filled to the initial fill fraction.
+    pub fn initial_state(&self, bc: &Boundary) -> Vec<f64> {
+        let l = &self.layout;
+        let mut y = vec![0.0; l.len()];
+        let pc = self.params.crankcase_pressure_pa;
+        for k in 0..l.n_regions() {
+            y[l.region(k)] = pc;
+        }
+        for (i, g) in self.rings.iter().enumerate() {
+            let res = self.reservoirs[i];
+            let lift = res
+                .bid_m
+                .max(res.bod_m)
+                .clamp(0.0, 0.5 * g.axial_clearance_m);
+            y[l.lift(i)] = lift;
+            y[l.twist(i)] = g.static_twist_rad;
+            y[l.groove_oil(i)] = g.initial_oil_volume_m3;
+            for side in Side::BOTH {
+                let f = g.flank(side);
+                let (r_id, r_od) = self.reservoir_pair(i, side);
+                let p_od = self.region_pressure(&y, l.region_outside(i, side), bc);
+                let n = f.cells();
+                for j in 0..n {
+                    let s = (j as f64 + 0.5) / n as f64;
+                    let film = r_id + (r_od - r_id) * s;
+                    let (h, _) = smooth_floor(
+                        f.clearance(j, lift, g.static_twist_rad),
+                        self.params.contact.min_clearance_m,
+                    );
+                    y[l.cell_pressure(i, side, j)] = pc + (p_od - pc) * s;
+                    y[l.cell_oil_fraction(i, side, j)] = (film / h).min(1.0 - 1e-6);
+                }
+            }
+        }
+        y
+    }
+
+    /// Scales of the unknowns and of the residual rows for a step of `dt` seconds.
+    pub fn scales_into(&self, dt: f64, unknown: &mut [f64], residual: &mut [f64]) {
+        let l = &self.layout;
+        let p0 = self.scales.pressure_pa;
+        let h0 = self.scales.clearance_m;
+        for (i, g) in self.rings.iter().enumerate() {
+            let a0 = h0 / g.width_m;
+            unknown[l.lift(i)] = h0;
+            unknown[l.twist(i)] = a0;
+            unknown[l.lift_rate(i)] = h0 / dt;
+            unknown[l.twist_rate(i)] = a0 / dt;
+            residual[l.lift(i)] = h0;
+            residual[l.twist(i)] = a0;
+            residual[l.lift_rate(i)] = g.mass_per_length_kg_per_m * h0 / dt;
+            residual[l.twist_rate(i)] = g.inertia_per_length_kg_m * a0 / dt;
+            let v0 = self.circumference_m * g.lower.length_m() * h0;
+            unknown[l.groove_oil(i)] = v0;
+            residual[l.groove_oil(i)] = v0;
+            let rt = self.rt(g.groove_temperature_k);
+            for side in Side::BOTH {
+                let f = g.flank(side);
+                for j in 0..f.cells() {
+                    unknown[l.cell_pressure(i, side, j)] = p0;
+                    unknown[l.cell_oil_fraction(i, side, j)] = 1.0;
+                    residual[l.cell_oil_fraction(i, side, j)] = f.dx_m * h0;
+                    residual[l.cell_pressure(i, side, j)] = f.dx_m * h0 * p0 / rt;
+                }
+            }
+        }
+        for k in 0..l.n_regions() {
+            unknown[l.region(k)] = p0;
+            residual[l.region(k)] =
+                p0 * self.region_volume_m3[k] / self.rt(self.region_temperature_k[k]);
+        }
+    }
+
+    /// Keep an iterate physical: oil fractions in [0, 1], pressures at least
+    /// [`MIN_PRESSURE_PA`].
+    pub fn project(&self, y: &mut [f64]) {
+        let l = &self.layout;
+        for i in 0..l.n_rings {
+            for side in Side::BOTH {
+                for j in 0..l.cells {
+                    let p = l.cell_pressure(i, side, j);
+                    y[p] = y[p].max(MIN_PRESSURE_PA);
+                    let f = l.cell_oil_fraction(i, side, j);
+                    y[f] = y[f].clamp(0.0, 1.0);
+                }
+            }
+        }
+        for k in 0..l.n_regions() {
+            let p = l.region(k);
+            y[p] = y[p].max(MIN_PRESSURE_PA);
+        }
+    }
+}
+
+/// One implicit step: the pack, the state at the start of the step, the step length and
+/// the boundary values at its end. Owns the evaluation scratch.
+#[derive(Debug, Clone)]
+pub struct StepSystem<'a> {
+    /// The pack.
+    pub pack: &'a RingPack,
+    /// State at the start of the step.
+    pub prev: Vec<f64>,
+    /// Step length, s.
+    pub dt: f64,
+    /// Boundary values at the end of the step.
+    pub bc: Boundary,
+    scratch: Vec<RingScratch>,
+    prev_h: Vec<[Vec<f64>; 2]>,
+}
+
+/// Why an evaluation could not be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    /// A residual row is NaN or infinite (the step should be retried smaller).
+    #[error("residual row {row} ({what}) is not finite")]
+    NonFinite {
+        /// Row index.
+        row: usize,
+        /// What the row is.
+        what: String,
+    },
+}
+
+impl<'a> StepSystem<'a> {
+    /// Set up the step from `prev` over `dt` seconds to boundary values `bc`.
+    pub fn new(pack: &'a RingPack, prev: &[f64], dt: f64, bc: Boundary) -> Self {
+        let l = &pack.layout;
+        let prev_h = (0..l.n_rings)
+            .map(|i| Side::BOTH.map(|s| vec![0.0; pack.rings[i].flank(s).cells()]))
+            .collect();
+        let mut sys = Self {
+            pack,
+            prev: prev.to_vec(),
+            dt,
+            bc,
+            scratch: vec![RingScratch::default(); l.n_rings],
+            prev_h,
+        };
+        sys.begin_step(prev, dt, bc);
+        sys
+    }
+
+    /// Re-use this system (and its scratch) for the step from `prev` over `dt` to `bc`.
+    pub fn begin_step(&mut self, prev: &[f64], dt: f64, bc: Boundary) {
+        let l = &self.pack.layout;
+        let hmin = self.pack.params.contact.min_clearance_m;
+        for i in 0..l.n_rings {
+            let g = &self.pack.rings[i];
+            let (z, a) = (prev[l.lift(i)], prev[l.twist(i)]);
+            for (k, s) in Side::BOTH.into_iter().enumerate() {
+                let f = g.flank(s);
+                for j in 0..f.cells() {
+                    self.prev_h[i][k][j] = smooth_floor(f.clearance(j, z, a), hmin).0;
+                }
+            }
+        }
+        self.prev.copy_from_slice(prev);
+        self.dt = dt;
+        self.bc = bc;
+    }
+
+    /// Evaluate every element's flux and load terms at `y` into the scratch.
+    fn evaluate_elements(&mut self, y: &[f64]) {
+        let pack = self.pack;
+        let l = &pack.layout;
+        let hmin = pack.params.contact.min_clearance_m;
+        for i in 0..l.n_rings {
+            let g = &pack.rings[i];
+            let fluids = pack.fluids(i);
+            let (z, a) = (y[l.lift(i)], y[l.twist(i)]);
+            let p_g = pack.region_pressure(y, l.groove_region(i), &self.bc);
+            let p_a = pack.region_pressure(y, l.region_above(i), &self.bc);
+            let p_b = pack.region_pressure(y, l.region_below(i), &self.bc);
+            let sc = &mut self.scratch[i];
+            for side in Side::BOTH {
+                let (r_id, r_od) = pack.reservoir_pair(i, side);
+                let bc = FlankBoundary {
+                    p_id: p_g,
+                    p_od: if side == Side::Upper { p_a } else { p_b },
+                    reservoir_id_m: r_id,
+                    reservoir_od_m: r_od,
+                };
+                let fe = match side {
+                    Side::Upper => &mut sc.upper,
+                    Side::Lower => &mut sc.lower,
+                };
+                fe.evaluate(g.flank(side), &fluids, hmin, z, a, &bc, |j| {
+                    (
+                        y[l.cell_pressure(i, side, j)],
+                        y[l.cell_oil_fraction(i, side, j)],
+                    )
+                });
+            }
+            let above = l.region_above(i);
+            let below = l.region_below(i);
+            sc.gap = Some(pack.orifice.flow(
+                g.gap_area_m2,
+                p_a,
+                pack.region_temperature(above),
+                p_b,
+                pack.region_temperature(below),
+            ));
+        }
+    }
+
+    /// Residual (physical units) at `y`, and Jacobian entries into `jac`.
+    pub fn eval<S: Sink>(
+        &mut self,
+        y: &[f64],
+        r: &mut [f64],
+        jac: &mut S,
+    ) -> Result<(), EvalError> {
+        self.evaluate_elements(y);
+        let pack = self.pack;
+        let l = &pack.layout;
+        let dt = self.dt;
+        let prev = &self.prev;
+        let circ = pack.circumference_m;
+        let want = jac.wants_jacobian();
+        for i in 0..l.n_rings {
+            let g = &pack.rings[i];
+            let sc = &self.scratch[i];
+            let z_col = l.lift(i);
+            let a_col = l.twist(i);
+            let groove_col = l.region(2 * i);
+            let rt = pack.rt(g.groove_temperature_k);
+            // ---- flank control volumes (eqs. 2.20k-n)
+            for (si, side) in Side::BOTH.into_iter().enumerate() {
+                let f = g.flank(side);
+                let fe = sc.flank(side);
+                let n = f.cells();
+                let dx = f.dx_m;
+                let od_col = pack.region_col(l.region_outside(i, side));
+                for j in 0..n {
+                    let pj = y[l.cell_pressure(i, side, j)];
+                    let phij = y[l.cell_oil_fraction(i, side, j)];
+                    let h = fe.h[j];
+                    let hn = self.prev_h[i][si][j];
+                    let pn = prev[l.cell_pressure(i, side, j)];
+                    let phin = prev[l.cell_oil_fraction(i, side, j)];
+                    let fl = &fe.faces[j];
+                    let fr = &fe.faces[j + 1];
+                    let row_o = l.cell_oil_fraction(i, side, j);
+                    let row_g = l.cell_pressure(i, side, j);
+                    r[row_o] = dx * (phij * h - phin * hn) + dt * (fr.oil - fl.oil);
+                    r[row_g] = dx * ((1.0 - phij) * h * pj - (1.0 - phin) * hn * pn) / rt
+                        + dt * (fr.gas - fl.gas);
+                    if !want {
+                        continue;
+                    }
+                    for (row, d, st_p, st_f, st_h) in [
+                        (row_o, 0usize, 0.0, dx * h, dx * phij),
+                        (
+                            row_g,
+                            1usize,
+                            dx * (1.0 - phij) * h / rt,
+                            -dx * h * pj / rt,
+                            dx * (1.0 - phij) * pj / rt,
+                        ),
+                    ] {
+                        let dl = if d == 0 { &fl.d_oil } else { &fl.d_gas };
+                        let dr = if d == 0 { &fr.d_oil } else { &fr.d_gas };
+                        // left neighbour (or the groove at the ID end)
+                        if j > 0 {
+                            jac.add(row, l.cell_pressure(i, side, j - 1), -dt * dl[slot::PL]);
+                            jac.add(row, l.cell_oil_fraction(i, side, j - 1), -dt * dl[slot::FL]);
+                        } else {
+                            jac.add(row, groove_col, -dt * dl[slot::PL]);
+                        }
+                        jac.add(
+                            row,
+                            l.cell_pressure(i, side, j),
+                            st_p + dt * (dr[slot::PL] - dl[slot::PR]),
+                        );
+                        jac.add(
+                            row,
+                            l.cell_oil_fraction(i, side, j),
+                            st_f + dt * (dr[slot::FL] - dl[slot::FR]),
+                        );
+                        if j + 1 < n {
+                            jac.add(row, l.cell_pressure(i, side, j + 1), dt * dr[slot::PR]);
+                            jac.add(row, l.cell_oil_fraction(i, side, j + 1), dt * dr[slot::FR]);
+                        } else if let Some(c) = od_col {
+                            jac.add(row, c, dt * dr[slot::PR]);
+                        }
+                        // clearances of j-1, j, j+1 -> lift and twist
+                        let mut dz = 0.0;
+                        let mut da = 0.0;
+                        let mut chain = |k: usize, v: f64| {
+                            let s = f.sign * fe.dh[k] * v;
+                            dz += s;
+                            da += s * f.x_m[k];
+                        };
+                        chain(j, st_h + dt * (dr[slot::HL] - dl[slot::HR]));
+                        if j > 0 {
+                            chain(j - 1, -dt * dl[slot::HL]);
+                        }
+                        if j + 1 < n {
+                            chain(j + 1, dt * dr[slot::HR]);
+                        }
+                        jac.add(row, z_col, dz);
+                        jac.add(row, a_col, da);
+                    }
+                }
+            }
+            // ---- groove oil inventory (eqs. 2.20i-j): oil leaving the flanks at TID/BID
+            let row = l.groove_oil(i);
+            let f0u = &sc.upper.faces[0];
+            let f0l = &sc.lower.faces[0];
+            r[row] = y[row] - prev[row] + dt * circ * (f0u.oil + f0l.oil);
+            if want {
+                jac.add(row, row, 1.0);
+                jac.add(
+                    row,
+                    groove_col,
+                    dt * circ * (f0u.d_oil[slot::PL] + f0l.d_oil[slot::PL]),
+                );
+                for side in Side::BOTH {
+                    self.add_id_face(jac, row, i, side, dt * circ, true);
+                }
+            }
+            // ---- ring dynamics (eqs. 2.20e-h)
+            let (z, a) = (y[z_col], y[a_col]);
+            let inputs = RingInputs {
+                lift_m: z,
+                twist_rad: a,
+                p_above: pack.region_pressure(y, l.region_above(i), &self.bc),
+                p_groove: y[groove_col],
+                p_below: pack.region_pressure(y, l.region_below(i), &self.bc),
+                piston_velocity_m_per_s: self.bc.piston_velocity_m_per_s,
+                piston_acceleration_m_per_s2: self.bc.piston_acceleration_m_per_s2,
+                p_upper: &y[l.cell_pressure(i, Side::Upper, 0)
+                    ..=l.cell_pressure(i, Side::Upper, g.upper.cells() - 1)],
+                p_lower: &y[l.cell_pressure(i, Side::Lower, 0)
+                    ..=l.cell_pressure(i, Side::Lower, g.lower.cells() - 1)],
+                stride: 2,
+            };
+            let (loads, d) = ring_loads(g, &pack.params.contact, &inputs);
+            self.scratch[i].loads = loads;
+            let (v_col, w_col) = (l.lift_rate(i), l.twist_rate(i));
+            let (v, w) = (y[v_col], y[w_col]);
+            r[z_col] = z - prev[z_col] - dt * v;
+            r[a_col] = a - prev[a_col] - dt * w;
+            let m = g.mass_per_length_kg_per_m;
+            let inertia = g.inertia_per_length_kg_m;
+            r[v_col] = m * (v - prev[v_col]) - dt * loads.force_total();
+            r[w_col] = inertia * (w - prev[w_col]) - dt * loads.moment_total();
+            if want {
+                jac.add(z_col, z_col, 1.0);
+                jac.add(z_col, v_col, -dt);
+                jac.add(a_col, a_col, 1.0);
+                jac.add(a_col, w_col, -dt);
+                jac.add(v_col, v_col, m);
+                jac.add(v_col, z_col, -dt * d.f_lift);
+                jac.add(v_col, a_col, -dt * d.f_twist);
+                jac.add(w_col, w_col, inertia);
+                jac.add(w_col, z_col, -dt * d.m_lift);
+                jac.add(w_col, a_col, -dt * d.m_twist);
+                for (side, sgn) in [(Side::Upper, -1.0), (Side::Lower, 1.0)] {
+                    let f = g.flank(side);
+                    for j in 0..f.cells() {
+                        let c = l.cell_pressure(i, side, j);
+                        jac.add(v_col, c, -dt * sgn * f.dx_m);
+                        jac.add(w_col, c, -dt * sgn * f.x_m[j] * f.dx_m);
+                    }
+                }
+                for (k, region) in [l.region_above(i), l.groove_region(i), l.region_below(i)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if let Some(c) = pack.region_col(region) {
+                        jac.add(v_col, c, -dt * d.f_regions[k]);
+                        jac.add(w_col, c, -dt * d.m_regions[k]);
+                    }
+                }
+            }
+        }
+        // ---- gas regions (eqs. 2.20a-d)
+        for k in 0..l.n_regions() {
+            let row = l.region(k);
+            let p = y[row];
+            let rt = pack.rt(pack.region_temperature_k[k]);
+            let i = k / 2;
+            if k % 2 == 0 {
+                // groove back of ring i: gas volume shrinks with its oil
+                let oil_col = l.groove_oil(i);
+                let (vg, dvg) = pack.groove_gas_volume(i, y[oil_col]);
+                let (vgn, _) = pack.groove_gas_volume(i, prev[oil_col]);
+                let sc = &self.scratch[i];
+                let g0u = &sc.upper.faces[0];
+                let g0l = &sc.lower.faces[0];
+                r[row] = (p * vg - prev[row] * vgn) / rt + dt * circ * (g0u.gas + g0l.gas);
+                if want {
+                    jac.add(
+                        row,
+                        row,
+                        vg / rt + dt * circ * (g0u.d_gas[slot::PL] + g0l.d_gas[slot::PL]),
+                    );
+                    jac.add(row, oil_col, p * dvg / rt);
+                    for side in Side::BOTH {
+                        self.add_id_face(jac, row, i, side, dt * circ, false);
+                    }
+                }
+            } else {
+                // land below ring i, above ring i + 1
+                let vol = pack.region_volume_m3[k];
+                let lower_i = &self.scratch[i].lower.faces[pack.rings[i].lower.cells()];
+                let upper_next = &self.scratch[i + 1].upper.faces[pack.rings[i + 1].upper.cells()];
+                let gap_i = self.scratch[i].gap.unwrap_or(ZERO_FLOW);
+                let gap_next = self.scratch[i + 1].gap.unwrap_or(ZERO_FLOW);
+                let inflow = circ * (lower_i.gas + upper_next.gas) + gap_i.mass_flow_kg_per_s
+                    - gap_next.mass_flow_kg_per_s;
+                r[row] = (p - prev[row]) * vol / rt - dt * inflow;
+                if want {
+                    jac.add(
+                        row,
+                        row,
+                        vol / rt
+                            - dt * (circ * (lower_i.d_gas[slot::PR] + upper_next.d_gas[slot::PR])
+                                + gap_i.d_pb
+                                - gap_next.d_pa),
+                    );
+                    if let Some(c) = pack.region_col(l.region_above(i)) {
+                        jac.add(row, c, -dt * gap_i.d_pa);
+                    }
+                    if let Some(c) = pack.region_col(l.region_below(i + 1)) {
+                        jac.add(row, c, dt * gap_next.d_pb);
+                    }
+                    self.add_od_face(jac, row, i, Side::Lower, -dt * circ);
+                    self.add_od_face(jac, row, i + 1, Side::Upper, -dt * circ);
+                }
+            }
+        }
+        if let Some(row) = r.iter().position(|v| !v.is_finite()) {
+            return Err(EvalError::NonFinite {
+                row,
+                what: l.describe(row),
+            });
+        }
+        Ok(())
+    }
+
+    /// Jacobian entries of `factor * (oil or gas flux through the ID face of a flank)`
+    /// with respect to the end cell and the ring's lift and twist (not the groove
+    /// pressure, which the caller adds).
+    fn add_id_face<S: Sink>(
+        &self,
+        jac: &mut S,
+        row: usize,
+        ring: usize,
+        side: Side,
+        factor: f64,
+        oil: bool,
+    ) {
+        let l = &self.pack.layout;
+        let f = self.pack.rings[ring].flank(side);
+        let fe = self.scratch[ring].flank(side);
+        let face = &fe.faces[0];
+        let d = if oil { &face.d_oil } else { &face.d_gas };
+        jac.add(row, l.cell_pressure(ring, side, 0), factor * d[slot::PR]);
+        jac.add(
+            row,
+            l.cell_oil_fraction(ring, side, 0),
+            factor * d[slot::FR],
+        );
+        let s = factor * d[slot::HR] * f.sign * fe.dh[0];
+        jac.add(row, l.lift(ring), s);
+        jac.add(row, l.twist(ring), s * f.x_m[0]);
+    }
+
+    /// Jacobian entries of `factor * (gas flux through the OD face of a flank)` with
+    /// respect to the end cell and the ring's lift and twist (not the land pressure).
+    fn add_od_face<S: Sink>(&self, jac: &mut S, row: usize, ring: usize, side: Side, factor: f64) {
+        let l = &self.pack.layout;
+        let f = self.pack.rings[ring].flank(side);
+        let fe = self.scratch[ring].flank(side);
+        let n = f.cells();
+        let d = &fe.faces[n].d_gas;
+        jac.add(
+            row,
+            l.cell_pressure(ring, side, n - 1),
+            factor * d[slot::PL],
+        );
+        jac.add(
+            row,
+            l.cell_oil_fraction(ring, side, n - 1),
+            factor * d[slot::FL],
+        );
+        let s = factor * d[slot::HL] * f.sign * fe.dh[n - 1];
+        jac.add(row, l.lift(ring), s);
+        jac.add(row, l.twist(ring), s * f.x_m[n - 1]);
+    }
+
+    /// Outputs at state `y` (normally the converged end-of-step state).
+    pub fn observe(&mut self, y: &[f64]) -> Observation {
+        self.evaluate_elements(y);
+        let pack = self.pack;
+        let l = &pack.layout;
+        let circ = pack.circumference_m;
+        let rho = pack.params.oil.density_kg_per_m3;
+        let mut obs = Observation::default();
+        for i in 0..l.n_rings {
+            let g = &pack.rings[i];
+            let (z, a) = (y[l.lift(i)], y[l.twist(i)]);
+            let inputs = RingInputs {
+                lift_m: z,
+                twist_rad: a,
+                p_above: pack.region_pressure(y, l.region_above(i), &self.bc),
+                p_groove: y[l.region(2 * i)],
+                p_below: pack.region_pressure(y, l.region_below(i), &self.bc),
+                piston_velocity_m_per_s: self.bc.piston_velocity_m_per_s,
+                piston_acceleration_m_per_s2: self.bc.piston_acceleration_m_per_s2,
+                p_upper: &y[l.cell_pressure(i, Side::Upper, 0)
+                    ..=l.cell_pressure(i, Side::Upper, g.upper.cells() - 1)],
+                p_lower: &y[l.cell_pressure(i, Side::Lower, 0)
+                    ..=l.cell_pressure(i, Side::Lower, g.lower.cells() - 1)],
+                stride: 2,
+            };
+            let (loads, _) = ring_loads(g, &pack.params.contact, &inputs);
+            let sc = &self.scratch[i];
+            let nu = g.upper.cells();
+            let nl = g.lower.cells();
+            let phi = |side: Side, j: usize| y[l.cell_oil_fraction(i, side, j)];
+            let mut flank_gas = 0.0;
+            let mut flank_oil = 0.0;
+            let rt = pack.rt(g.groove_temperature_k);
+            let mut contact = [false; 2];
+            for (si, side) in Side::BOTH.into_iter().enumerate() {
+                let f = g.flank(side);
+                let fe = sc.flank(side);
+                for j in 0..f.cells() {
+                    let ph = phi(side, j);
+                    let p = y[l.cell_pressure(i, side, j)];
+                    flank_gas += f.dx_m * (1.0 - ph) * fe.h[j] * p / rt * circ;
+                    flank_oil += f.dx_m * ph * fe.h[j] * circ * rho;
+                    if fe.h_raw[j] < 4.0 * pack.params.contact.roughness_m {
+                        contact[si] = true;
+                    }
+                }
+            }
+            let up = &sc.upper;
+            let lo = &sc.lower;
+            let tid = rho * circ * up.faces[0].oil;
+            let bid = rho * circ * lo.faces[0].oil;
+            let ro = RingObservation {
+                lift_m: z,
+                twist_rad: a,
+                lift_rate_m_per_s: y[l.lift_rate(i)],
+                twist_rate_rad_per_s: y[l.twist_rate(i)],
+                loads,
+                end_clearance_m: [up.h[nu - 1], up.h[0], lo.h[0], lo.h[nl - 1]],
+                end_oil_film_m: [
+                    phi(Side::Upper, nu - 1) * up.h[nu - 1],
+                    phi(Side::Upper, 0) * up.h[0],
+                    phi(Side::Lower, 0) * lo.h[0],
+                    phi(Side::Lower, nl - 1) * lo.h[nl - 1],
+                ],
+                mid_clearance_m: [
+                    g.upper.clearance_at(g.upper.x_mid_m(), z, a),
+                    g.lower.clearance_at(g.lower.x_mid_m(), z, a),
+                ],
+                reservoir_oil_flow_kg_per_s: [
+                    -rho * circ * up.faces[nu].oil,
+                    tid,
+                    bid,
+                    -rho * circ * lo.faces[nl].oil,
+                ],
+                groove_oil_kg: rho * y[l.groove_oil(i)],
+                groove_fill_rate_kg_per_s: -(tid + bid),
+                gap_flow_kg_per_s: sc.gap.map_or(0.0, |f| f.mass_flow_kg_per_s),
+                upper_flank_in_kg_per_s: -circ * up.faces[nu].gas,
+                upper_flank_out_kg_per_s: -circ * up.faces[0].gas,
+                lower_flank_in_kg_per_s: circ * lo.faces[0].gas,
+                lower_flank_out_kg_per_s: circ * lo.faces[nl].gas,
+                flank_gas_kg: flank_gas,
+                flank_oil_kg: flank_oil,
+                contact,
+            };
+            obs.gas_inventory_kg += flank_gas;
+            obs.oil_inventory_kg += flank_oil + ro.groove_oil_kg;
+            obs.oil_boundary_inflow_kg_per_s +=
+                ro.reservoir_oil_flow_kg_per_s[0] + ro.reservoir_oil_flow_kg_per_s[3];
+            obs.rings.push(ro);
+        }
+        for k in 0..l.n_regions() {
+            let p = y[l.region(k)];
+            let vol = if k % 2 == 0 {
+                pack.groove_gas_volume(k / 2, y[l.groove_oil(k / 2)]).0
+            } else {
+                pack.region_volume_m3[k]
+            };
+            let m = p * vol / pack.rt(pack.region_temperature_k[k]);
+            obs.region_pressure_pa.push(p);
+            obs.region_gas_kg.push(m);
+            obs.gas_inventory_kg += m;
+        }
+        let first = &obs.rings[0];
+        obs.cylinder_outflow_kg_per_s = first.gap_flow_kg_per_s + first.upper_flank_in_kg_per_s;
+        let last = &obs.rings[l.n_rings - 1];
+        obs.blowby_kg_per_s = last.gap_flow_kg_per_s + last.lower_flank_out_kg_per_s;
+        obs
+    }
+}
+
+const ZERO_FLOW: FlowWithPartials = FlowWithPartials {
+    mass_flow_kg_per_s: 0.0,
+    d_pa: 0.0,
+    d_pb: 0.0,
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::assembly::{DenseSink, NoJacobian};
+    use crate::physics::fixtures::hd_diesel_pack;
+
+    /// Deterministic pseudo-random numbers in [0, 1).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    fn bc() -> Boundary {
+        Boundary {
+            cylinder_pressure_pa: 3.0e6,
+            piston_velocity_m_per_s: 4.0,
+            piston_acceleration_m_per_s2: -2000.0,
+        }
+    }
+
+    /// Perturbed states: `mode` 0 = partial films, 1 = contact on the lower flanks,
+    /// 2 = full films (phi = 1 - 1e-4 in the middle cells, so the difference quotient does
+    /// not cross the projection bound), 3 = free rings (no contact).
+    fn state(pack: &RingPack, mode: usize, seed: u64) -> Vec<f64> {
+        let l = &pack.layout;
+        let mut y = pack.initial_state(&bc());
+        let mut rng = Lcg(seed);
+        for k in 0..l.n_regions() {
+            y[l.region(k)] = 1.0e5 + 2.0e6 * rng.next();
+        }
+        for i in 0..l.n_rings {
+            let g = &pack.rings[i];
+            let c = g.axial_clearance_m;
+            y[l.lift(i)] = match mode {
+                1 => 0.3e-6 + 0.3e-6 * rng.next(),
+                3 => c * (0.3 + 0.3 * rng.next()),
+                _ => 5e-6 + 5e-6 * rng.next(),
+            };
+            y[l.twist(i)] = (rng.next() - 0.5) * 1e-4;
+            y[l.lift_rate(i)] = (rng.next() - 0.5) * 1e-2;
+            y[l.twist_rate(i)] = (rng.next() - 0.5) * 1.0;
+            y[l.groove_oil(i)] *= 0.5 + rng.next();
+            for side in Side::BOTH {
+                for j in 0..l.cells {
+                    y[l.cell_pressure(i, side, j)] = 1.0e5 + 2.0e6 * rng.next();
+                    let phi = if mode == 2 && j > 0 && j + 1 < l.cells {
+                        1.0 - 1e-4
+                    } else {
+                        0.05 + 0.9 * rng.next()
+                    };
+                    y[l.cell_oil_fraction(i, side, j)] = phi;
+                }
+            }
+        }
+        y
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        let pack = RingPack::new(hd_diesel_pack(), 6);
+        let n = pack.len();
+        for mode in 0..4 {
+            let prev = state(&pack, mode, 7 + mode as u64);
+            let y = state(&pack, mode, 100 + mode as u64);
+            let dt = 2e-5;
+            let mut sys = StepSystem::new(&pack, &prev, dt, bc());
+            let mut r = vec![0.0; n];
+            let mut jac = DenseSink::new(n);
+            sys.eval(&y, &mut r, &mut jac).unwrap();
+            let mut u = vec![0.0; n];
+            let mut s = vec![0.0; n];
+            pack.scales_into(dt, &mut u, &mut s);
+            let mut rp = vec![0.0; n];
+            let mut rm = vec![0.0; n];
+            let mut worst = 0.0f64;
+            for col in 0..n {
+                let h = 1e-6 * u[col];
+                let mut yp = y.clone();
+                yp[col] += h;
+                let mut ym = y.clone();
+                ym[col] -= h;
+                sys.eval(&yp, &mut rp, &mut NoJacobian).unwrap();
+                sys.eval(&ym, &mut rm, &mut NoJacobian).unwrap();
+                for row in 0..n {
+                    // compare in scaled form: d(r/s)/d(y/u)
+                    let fd = (rp[row] - rm[row]) / (2.0 * h) * u[col] / s[row];
+                    let an = jac.get(row, col) * u[col] / s[row];
+                    // allowance for round-off in the difference quotient: eps |r| / h
+                    let noise = 100.0 * f64::EPSILON * (rp[row].abs() + rm[row].abs()) / (2.0 * h)
+                        * u[col]
+                        / s[row];
+                    let err = ((fd - an).abs() - noise).max(0.0) / (1.0 + an.abs());
+                    if err > worst {
+                        worst = err;
+                    }
+                    assert!(
+                        err < 1e-5,
+                        "mode {mode}: d[{}]/d[{}]: analytic {an:.6e} vs fd {fd:.6e}",
+                        pack.layout.describe(row),
+                        pack.layout.describe(col)
+                    );
+                }
+            }
+            assert!(worst < 1e-5);
+        }
+    }
+
+    #[test]
+    fn residual_of_an_unchanged_state_at_rest_is_only_the_fluxes() {
+        // With everything at one pressure, no motion and no inertia, the rows of the
+        // flank cells vanish: no flux, no storage change.
+        let pack = RingPack::new(hd_diesel_pack(), 8);
+        let b = Boundary {
+            cylinder_pressure_pa: pack.params.crankcase_pressure_pa,
+            piston_velocity_m_per_s: 0.0,
+            piston_acceleration_m_per_s2: 0.0,
+        };
+        let mut y = pack.initial_state(&b);
+        let l = &pack.layout;
+        for i in 0..l.n_rings {
+            for side in Side::BOTH {
+                for j in 0..l.cells {
+                    y[l.cell_pressure(i, side, j)] = pack.params.crankcase_pressure_pa;
+                }
+            }
+        }
+        let mut sys = StepSystem::new(&pack, &y, 1e-5, b);
+        let mut r = vec![0.0; pack.len()];
+        sys.eval(&y, &mut r, &mut NoJacobian).unwrap();
+        for i in 0..l.n_rings {
+            for side in Side::BOTH {
+                for j in 0..l.cells {
+                    assert!(r[l.cell_oil_fraction(i, side, j)].abs() < 1e-20);
+                    assert!(r[l.cell_pressure(i, side, j)].abs() < 1e-20);
+                }
+            }
+        }
+    }
+}

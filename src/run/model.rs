@@ -1,0 +1,34 @@
+//! The ring-pack step as the numerics layer sees it.
+
+use crate::numerics::newton::NonlinearSystem;
+use crate::numerics::stepper::StepProblem;
+use crate::physics::assembly::Sink;
+use crate::physics::system::{Boundary, EvalError, StepSystem};
+
+impl NonlinearSystem for StepSystem<'_> {
+    type Error = EvalError;
+
+    fn len(&self) -> usize {
+        self.pack.len()
+    }
+
+    fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), EvalError> {
+        StepSystem::eval(self, y, r, jac)
+    }
+
+    fn project(&self, y: &mut [f64]) {
+        self.pack.project(y)
+    }
+
+    fn scales(&self, unknown: &mut [f64], residual: &mut [f64]) {
+        self.pack.scales_into(self.dt, unknown, residual)
+    }
+}
+
+impl StepProblem for StepSystem<'_> {
+    type Input = Boundary;
+
+    fn begin_step(&mut self, prev: &[f64], dt: f64, input: &Boundary) {
+        StepSystem::begin_step(self, prev, dt, *input)
+    }
+}

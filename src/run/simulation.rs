@@ -1,0 +1,279 @@
+//! The simulation driver: feeds input samples to the implicit stepper and keeps the
+//! running totals (accumulated oil flows, blowby, reverse flow, conservation bookkeeping).
+//!
+//! Between two input samples the inputs are interpolated linearly in time; the stepper
+//! takes as many internal steps as it needs. Both `ringpack simulate` and the ROS node
+//! drive the model through [`Simulation::advance_to`], so they give the same results for
+//! the same samples.
+
+use crate::numerics::newton::{Newton, NewtonSettings};
+use crate::numerics::params::SolverParams;
+use crate::numerics::stepper::{StepControl, StepError, Stepper};
+use crate::physics::params::RingPackParams;
+use crate::physics::system::{Boundary, Observation, RingPack, StepSystem};
+
+/// One input sample: what the engine-cycle topics carry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputSample {
+    /// Time, s.
+    pub time_s: f64,
+    /// Crank angle, rad (unwrapped; 0 = TDC at the start of intake, 4 pi per cycle).
+    pub crank_angle_rad: f64,
+    /// Engine speed, rad/s.
+    pub engine_speed_rad_per_s: f64,
+    /// Cylinder pressure, Pa.
+    pub cylinder_pressure_pa: f64,
+    /// Piston velocity, m/s, positive towards the head.
+    pub piston_velocity_m_per_s: f64,
+    /// Piston acceleration, m/s^2, positive towards the head.
+    pub piston_acceleration_m_per_s2: f64,
+}
+
+impl InputSample {
+    fn boundary(&self) -> Boundary {
+        Boundary {
+            cylinder_pressure_pa: self.cylinder_pressure_pa,
+            piston_velocity_m_per_s: self.piston_velocity_m_per_s,
+            piston_acceleration_m_per_s2: self.piston_acceleration_m_per_s2,
+        }
+    }
+
+    fn lerp(&self, other: &InputSample, t: f64) -> Boundary {
+        let w = if other.time_s > self.time_s {
+            ((t - self.time_s) / (other.time_s - self.time_s)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let mix = |a: f64, b: f64| a + w * (b - a);
+        Boundary {
+            cylinder_pressure_pa: mix(self.cylinder_pressure_pa, other.cylinder_pressure_pa),
+            piston_velocity_m_per_s: mix(
+                self.piston_velocity_m_per_s,
+                other.piston_velocity_m_per_s,
+            ),
+            piston_acceleration_m_per_s2: mix(
+                self.piston_acceleration_m_per_s2,
+                other.piston_acceleration_m_per_s2,
+            ),
+        }
+    }
+}
+
+/// Time integrals of the flows, kg.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Totals {
+    /// Oil into the flanks from each reservoir, per ring [TOD, TID, BID, BOD], kg.
+    pub reservoir_oil_kg: Vec<[f64; 4]>,
+    /// Gas into the crankcase, kg.
+    pub blowby_kg: f64,
+    /// Gas back into the cylinder (only the reverse part of the flow), kg.
+    pub reverse_flow_kg: f64,
+    /// Net gas from the cylinder into the pack, kg.
+    pub cylinder_outflow_kg: f64,
+    /// Net oil into the pack through the outer reservoirs, kg.
+    pub oil_boundary_inflow_kg: f64,
+}
+
+impl Totals {
+    fn new(n_rings: usize) -> Self {
+        Self {
+            reservoir_oil_kg: vec![[0.0; 4]; n_rings],
+            ..Default::default()
+        }
+    }
+
+    fn add(&mut self, obs: &Observation, dt: f64) {
+        for (acc, r) in self.reservoir_oil_kg.iter_mut().zip(&obs.rings) {
+            for k in 0..4 {
+                acc[k] += dt * r.reservoir_oil_flow_kg_per_s[k];
+            }
+        }
+        self.blowby_kg += dt * obs.blowby_kg_per_s;
+        self.reverse_flow_kg += dt * (-obs.cylinder_outflow_kg_per_s).max(0.0);
+        self.cylinder_outflow_kg += dt * obs.cylinder_outflow_kg_per_s;
+        self.oil_boundary_inflow_kg += dt * obs.oil_boundary_inflow_kg_per_s;
+    }
+}
+
+/// Failure of the simulation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The stepper failed.
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// A sample is not later than the previous one.
+    #[error("sample time {time_s} s is not after the previous sample at {previous_s} s")]
+    NotIncreasing {
+        /// The new sample's time, s.
+        time_s: f64,
+        /// The previous sample's time, s.
+        previous_s: f64,
+    },
+    /// The engine speed is not positive and finite.
+    #[error("engine speed {0} rad/s is not positive and finite")]
+    BadSpeed(f64),
+}
+
+/// The result of advancing to a sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Advance {
+    /// Outputs at the sample.
+    pub observation: Observation,
+    /// Internal steps taken in this interval.
+    pub steps: u64,
+}
+
+/// A running simulation.
+#[derive(Debug)]
+pub struct Simulation {
+    /// The model.
+    pub pack: RingPack,
+    /// The stepper.
+    pub stepper: Stepper,
+    /// Current state.
+    pub state: Vec<f64>,
+    /// Totals since the start of the run.
+    pub totals: Totals,
+    /// Totals since the start of the current cycle.
+    pub cycle_totals: Totals,
+    /// Index of the current cycle (floor of crank angle / 4 pi).
+    pub cycle_index: i64,
+    /// Gas inventory at the first sample, kg.
+    pub initial_gas_kg: f64,
+    /// Oil inventory at the first sample, kg.
+    pub initial_oil_kg: f64,
+    last: Option<InputSample>,
+    solver: SolverParams,
+}
+
+impl Simulation {
+    /// A simulation of `params` with the solver settings `solver`.
+    pub fn new(params: RingPackParams, solver: &SolverParams) -> Self {
+        let pack = RingPack::new(params, solver.cells_per_flank);
+        let n = pack.layout.n_rings;
+        let newton = Newton::new(NewtonSettings {
+            tolerance: solver.newton_tolerance,
+            max_iterations: solver.max_newton_iterations,
+            ..Default::default()
+        });
+        // placeholder control until the first sample gives the speed
+        let control = StepControl {
+            max_dt: 1e-5,
+            min_dt: 1e-9,
+            grow: 1.5,
+            fast_iterations: 3,
+        };
+        Self {
+            pack,
+            stepper: Stepper::new(newton, control),
+            state: Vec::new(),
+            totals: Totals::new(n),
+            cycle_totals: Totals::new(n),
+            cycle_index: 0,
+            initial_gas_kg: 0.0,
+            initial_oil_kg: 0.0,
+            last: None,
+            solver: solver.clone(),
+        }
+    }
+
+    /// The last sample taken.
+    pub fn last_sample(&self) -> Option<&InputSample> {
+        self.last.as_ref()
+    }
+
+    fn cycle_of(angle_rad: f64) -> i64 {
+        (angle_rad / (4.0 * std::f64::consts::PI)).floor() as i64
+    }
+
+    /// Observe the current state at the last sample's boundary values.
+    pub fn observe(&self) -> Option<Observation> {
+        let s = self.last?;
+        let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, s.boundary());
+        Some(sys.observe(&self.state))
+    }
+
+    /// Advance the model to `sample`. The first sample initialises the state.
+    pub fn advance_to(&mut self, sample: InputSample) -> Result<Advance, SimError> {
+        let w = sample.engine_speed_rad_per_s;
+        if !(w.is_finite() && w > 0.0) {
+            return Err(SimError::BadSpeed(w));
+        }
+        let deg = std::f64::consts::PI / 180.0 / w;
+        self.stepper.control.max_dt = self.solver.max_step_deg * deg;
+        self.stepper.control.min_dt = self.solver.min_step_deg * deg;
+        let Some(prev) = self.last else {
+            self.state = self.pack.initial_state(&sample.boundary());
+            let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, sample.boundary());
+            let obs = sys.observe(&self.state);
+            self.initial_gas_kg = obs.gas_inventory_kg;
+            self.initial_oil_kg = obs.oil_inventory_kg;
+            self.cycle_index = Self::cycle_of(sample.crank_angle_rad);
+            self.last = Some(sample);
+            return Ok(Advance {
+                observation: obs,
+                steps: 0,
+            });
+        };
+        if !(sample.time_s > prev.time_s) {
+            return Err(SimError::NotIncreasing {
+                time_s: sample.time_s,
+                previous_s: prev.time_s,
+            });
+        }
+        let cycle = Self::cycle_of(sample.crank_angle_rad);
+        if cycle != self.cycle_index {
+            self.cycle_totals = Totals::new(self.pack.layout.n_rings);
+            self.cycle_index = cycle;
+        }
+        let before = self.stepper.stats.accepted;
+        let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, prev.boundary());
+        let mut state = std::mem::take(&mut self.state);
+        let mut last_obs = None;
+        let totals = &mut self.totals;
+        let cycle_totals = &mut self.cycle_totals;
+        let result = self.stepper.advance(
+            &mut sys,
+            &mut state,
+            prev.time_s,
+            sample.time_s,
+            |t| prev.lerp(&sample, t),
+            |sys, _t, dt, y| {
+                let obs = sys.observe(y);
+                totals.add(&obs, dt);
+                cycle_totals.add(&obs, dt);
+                last_obs = Some(obs);
+            },
+        );
+        self.state = state;
+        result?;
+        self.last = Some(sample);
+        let observation = match last_obs {
+            Some(o) => o,
+            None => sys.observe(&self.state),
+        };
+        Ok(Advance {
+            observation,
+            steps: self.stepper.stats.accepted - before,
+        })
+    }
+
+    /// Relative error of the gas mass balance since the first sample: change of inventory
+    /// minus what crossed the outer boundaries, over the larger of the mean inventory and
+    /// the boundary throughput.
+    pub fn gas_balance_rel_error(&self, now: &Observation) -> f64 {
+        let lhs = now.gas_inventory_kg - self.initial_gas_kg;
+        let rhs = self.totals.cylinder_outflow_kg - self.totals.blowby_kg;
+        let scale =
+            (0.5 * (now.gas_inventory_kg + self.initial_gas_kg)).max(self.totals.blowby_kg.abs());
+        (lhs - rhs).abs() / scale
+    }
+
+    /// Relative error of the oil mass balance since the first sample.
+    pub fn oil_balance_rel_error(&self, now: &Observation) -> f64 {
+        let lhs = now.oil_inventory_kg - self.initial_oil_kg;
+        let rhs = self.totals.oil_boundary_inflow_kg;
+        let scale = (0.5 * (now.oil_inventory_kg + self.initial_oil_kg)).max(rhs.abs());
+        (lhs - rhs).abs() / scale
+    }
+}
