@@ -1,1 +1,3 @@
-//! placeholder
+//! Configuration files, input traces, CSV and JSON outputs.
+
+pub mod trace;
