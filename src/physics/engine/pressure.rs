@@ -611,11 +611,6 @@ mod tests {
             assert!(((p - target) / target).abs() < 1e-3, "peak {p} vs {target}");
             assert!(deg > 360.0 && deg < 400.0, "peak at {deg} deg");
             assert!(c.heat_release_j() > 0.0);
-            eprintln!(
-                "firing e={e}: Q = {} J, peak {p} Pa at {deg} deg, p(540) = {}",
-                c.heat_release_j(),
-                c.pressure_pa(540f64.to_radians())
-            );
         }
     }
 
@@ -649,6 +644,19 @@ mod tests {
                 max_jump < 0.01 * params.peak_pressure_pa,
                 "max jump {max_jump} Pa"
             );
+            // Inside the blend windows (IVC, blowdown, gas-exchange TDC) the steps are
+            // those of a cosine blend over the window: below 10 kPa per 0.1 deg here.
+            for (lo, hi) in [(150.0, 210.0), (500.0, 580.0), (690.0, 750.0)] {
+                let mut k = lo;
+                let mut jump: f64 = 0.0;
+                while k < hi {
+                    let a = f64::to_radians(k);
+                    let b = f64::to_radians(k + 0.1);
+                    jump = jump.max((c.pressure_pa(b) - c.pressure_pa(a)).abs());
+                    k += 0.1;
+                }
+                assert!(jump < 1e4, "jump {jump} Pa in [{lo}, {hi}] deg");
+            }
             for deg in [0.0, 13.7, 179.9, 365.2, 540.0, 719.95] {
                 let th = f64::to_radians(deg);
                 let p = c.pressure_pa(th);
