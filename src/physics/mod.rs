@@ -8,8 +8,11 @@
 //! - [`ring`]: forces and moments on a ring.
 //! - [`system`]: the coupled system of one implicit step, and the outputs of a state.
 //! - [`assembly`]: where elements write Jacobian entries.
+//! - [`engine`]: the engine-cycle inputs (slider crank, synthetic pressure, traces).
+//! - [`fixtures`]: small built-in packs for tests and benchmarks.
 
 pub mod assembly;
+pub mod engine;
 pub mod fixtures;
 pub mod flank;
 pub mod geometry;
