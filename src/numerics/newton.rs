@@ -32,7 +32,8 @@ pub trait NonlinearSystem {
 /// Newton settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
-    /// Converged when the scaled residual's max norm is below this.
+    /// Converged when the scaled residual's max norm, or the scaled Newton correction's,
+    /// is below this (thesis eq. 2.40).
     pub tolerance: f64,
     /// Iterations before giving up.
     pub max_iterations: usize,
@@ -217,6 +218,9 @@ impl Newton {
                     "non-finite residual in row {worst}"
                 )));
             }
+            if std::env::var_os("RINGPACK_DEBUG_NEWTON").is_some() {
+                eprintln!("newton it {it}: |r_s| = {norm:.3e} at row {worst}, f = {f:.3e}");
+            }
             if norm < tol {
                 return Ok(it);
             }
@@ -234,8 +238,19 @@ impl Newton {
             let t = Instant::now();
             lu.solve_in_place(&mut self.dy)?;
             self.stats.solve += t.elapsed();
+            // thesis eq. 2.40: converged when the scaled correction is below the tolerance
+            // (the residual criterion above is the other half); this also ends the
+            // iteration when the residual sits at its round-off floor.
+            let step_norm = self.dy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for k in 0..self.dy.len() {
                 self.dy[k] *= self.u[k];
+            }
+            if step_norm < tol {
+                for k in 0..y.len() {
+                    y[k] += self.dy[k];
+                }
+                sys.project(y);
+                return Ok(it + 1);
             }
             // Line search on f = |r_s|^2 / 2; the Newton direction has slope -2 f.
             let mut lambda = 1.0;

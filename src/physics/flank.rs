@@ -8,7 +8,8 @@
 //! - gas: `dx ((1-phi) h p - ((1-phi) h p)^n) / (R T) + dt (G_{j+1/2} - G_{j-1/2}) = 0`, with
 //!   the mass flux `G = (1-phi_up)^3 h_f^3 (p_L^2 - p_R^2) / (24 mu_gas R T d)`.
 //!
-//! `phi_up` is the oil fraction of the upstream cell (the one with the higher pressure),
+//! `phi_up` is the oil fraction of the upstream cell (the one with the higher pressure;
+//! blended over a few pascals of pressure difference, see [`UPWIND_BLEND_PA`]),
 //! `h_f` the mean clearance of the two cells and `d` the distance between the two
 //! pressure points. Squeeze is carried by the time derivative of `h`.
 //!
@@ -90,6 +91,15 @@ pub struct FlankFluids {
     pub rt_j_per_kg: f64,
 }
 
+/// Pressure difference over which the upwind choice of the oil fraction is blended, Pa
+/// (closure): the conductances are `w K(phi_L) + (1 - w) K(phi_R)` with
+/// `w = (1 + tanh((p_L - p_R)/UPWIND_BLEND_PA))/2`. A sharp switch makes the flux's
+/// derivative jump where two cells' pressures cross, and Newton then stalls on that row;
+/// the blend is smooth, and since the flux is `K dp`, the extra term `dp dK/d(dp)` stays
+/// below `|K_L - K_R|/2` however small the band. Away from `|dp| ~ 10 Pa` it is plain
+/// upwinding.
+pub const UPWIND_BLEND_PA: f64 = 10.0;
+
 /// Flux through a face between pressure points `d` apart, with `h_f` its clearance and
 /// `dh_l`, `dh_r` the derivatives of `h_f` with respect to the left / right cell clearance.
 #[allow(clippy::too_many_arguments)]
@@ -105,10 +115,15 @@ fn face_flux(
     dh_r: f64,
 ) -> Face {
     let dp = pl - pr;
-    let left_up = dp >= 0.0;
-    let phi_up = if left_up { phil } else { phir };
-    let (ko, dko) = oil_conductance(phi_up);
-    let (kg, dkg) = gas_conductance(phi_up);
+    let th = (dp / UPWIND_BLEND_PA).tanh();
+    let w = 0.5 * (1.0 + th);
+    let dw = 0.5 * (1.0 - th * th) / UPWIND_BLEND_PA; // dw/d(dp)
+    let (kol, dkol) = oil_conductance(phil);
+    let (kor, dkor) = oil_conductance(phir);
+    let (kgl, dkgl) = gas_conductance(phil);
+    let (kgr, dkgr) = gas_conductance(phir);
+    let ko = w * kol + (1.0 - w) * kor;
+    let kg = w * kgl + (1.0 - w) * kgr;
     let h3 = h_f * h_f * h_f;
     let co = h3 / (12.0 * fluids.oil_viscosity_pa_s * d);
     let cg = h3 / (24.0 * fluids.gas_viscosity_pa_s * fluids.rt_j_per_kg * d);
@@ -117,18 +132,25 @@ fn face_flux(
     let gas = cg * kg * dp2;
     let doil_dh = 3.0 * oil / h_f;
     let dgas_dh = 3.0 * gas / h_f;
-    let mut d_oil = [co * ko, 0.0, -co * ko, 0.0, doil_dh * dh_l, doil_dh * dh_r];
-    let mut d_gas = [
-        cg * kg * 2.0 * pl,
-        0.0,
-        -cg * kg * 2.0 * pr,
-        0.0,
+    // d/d(dp) of the blended conductances
+    let dko = (kol - kor) * dw;
+    let dkg = (kgl - kgr) * dw;
+    let d_oil = [
+        co * (ko + dko * dp),
+        co * w * dkol * dp,
+        -co * (ko + dko * dp),
+        co * (1.0 - w) * dkor * dp,
+        doil_dh * dh_l,
+        doil_dh * dh_r,
+    ];
+    let d_gas = [
+        cg * (kg * 2.0 * pl + dkg * dp2),
+        cg * w * dkgl * dp2,
+        -cg * (kg * 2.0 * pr + dkg * dp2),
+        cg * (1.0 - w) * dkgr * dp2,
         dgas_dh * dh_l,
         dgas_dh * dh_r,
     ];
-    let up = if left_up { slot::FL } else { slot::FR };
-    d_oil[up] = co * dko * dp;
-    d_gas[up] = cg * dkg * dp2;
     Face {
         oil,
         gas,

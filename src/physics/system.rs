@@ -50,7 +50,7 @@ impl Default for Scales {
 }
 
 /// Smallest pressure an iterate may take, Pa (projection inside Newton).
-pub const MIN_PRESSURE_PA: f64 = 1.0;
+pub const MIN_PRESSURE_PA: f64 = 1e-3;
 
 /// Floor of the groove gas volume as a fraction of the groove-back volume (closure: an
 /// overfilled groove keeps a sliver of gas so its pressure stays defined).
