@@ -9,7 +9,8 @@
 
 use crate::physics::assembly::Sink;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par};
 
@@ -84,7 +85,15 @@ impl SparseLu {
             })
             .collect();
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_lu(sym, Default::default())
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: match std::env::var("RINGPACK_LU").as_deref() {
+                Ok("supernodal") => SupernodalThreshold::FORCE_SUPERNODAL,
+                Ok("auto") => SupernodalThreshold::AUTO,
+                _ => SupernodalThreshold::FORCE_SIMPLICIAL,
+            },
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_lu(sym, params)
             .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
