@@ -1,1 +1,3 @@
-//! placeholder
+//! Input and output: configuration files, traces, CSV and JSON outputs.
+
+pub mod config;

@@ -1,0 +1,188 @@
+# Heavy-duty diesel baseline: thesis chapter 3.1 (Ke Jia, MIT 2009), "a HD diesel engine
+# with about 2.6 liter/cylinder displacement", 1800 rpm, full load, firing, with the oil
+# reservoirs of Table 3-1 (a "relatively dry" groove).
+#
+# The thesis gives only the displacement, the speed and the reservoir heights (Table 3-1),
+# and two clearances of the top ring (3.1.1: "nominal axial ring/groove clearance is about
+# 150 um", "the added height of both lower and upper ring grooves is about 170 um"). Every
+# other number below is a plausible value for an engine of this size, with the reasoning in
+# its comment. All values are SI, with the unit in the key name. Floats are written with a
+# decimal point so that a ROS 2 node declares them as doubles.
+#
+# Key reference: docs/config.md. Layer other files on top of this one, or override a key
+# with `-p rings.top.reservoirs.bod_m=40.0e-6`.
+ringpack:
+  ros__parameters:
+    engine:
+      bore_m: 0.140          # 2.6 L/cyl (thesis 3.1): pi/4 * 0.140^2 * 0.169 = 2.60e-3 m^3
+      stroke_m: 0.169        # with the bore above gives the thesis' 2.6 L/cyl
+      rod_length_m: 0.262    # typical HD diesel rod/stroke ratio of about 1.55
+      pin_offset_m: 0.0      # typical: no pin offset on HD diesel pistons
+      speed_rpm: 1800.0      # thesis 3.1: 1800 rpm / full load
+    cylinder_pressure:
+      source: synthetic      # the thesis uses a measured trace (Fig. 3-1), which is not published as data
+      csv_path: ""           # columns crank_angle_deg,pressure_pa (used when source is csv)
+      synthetic:
+        mode: firing                   # thesis 3.1: full load, firing
+        intake_pressure_pa: 2.8e5      # typical turbocharged HD diesel boost at full load, ~2.8 bar abs
+        exhaust_pressure_pa: 2.5e5     # typical: exhaust manifold a little below boost (turbine back pressure)
+        peak_pressure_pa: 1.8e7        # Fig. 3-1 gives no number in the text; 180 bar is typical of HD diesels of the period
+        compression_ratio: 17.0        # typical HD diesel compression ratio
+        polytropic_exponent: 1.35      # typical polytropic exponent of diesel compression/expansion
+        combustion_start_deg: -5.0     # relative to firing TDC (360 deg): typical injection timing near TDC
+        combustion_duration_deg: 60.0  # typical total diesel heat-release duration at full load
+        wiebe_a: 5.0                   # usual Wiebe efficiency parameter (99.3 % burnt at the end)
+        wiebe_m: 2.0                   # usual Wiebe form factor for diesel heat release
+    piston_kinematics:
+      source: slider_crank   # from the engine geometry above
+      csv_path: ""           # columns as documented in docs/config.md (used when source is csv)
+
+    crankcase_pressure_pa: 101325.0   # thesis 3.1: "crankcase pressure remains near atmospheric"
+    crankcase_temperature_k: 360.0    # typical crankcase gas temperature (oil sump at about 90 C)
+
+    gas:
+      gas_constant_j_per_kg_k: 287.0     # air; lean diesel combustion gas differs by < 1 %
+      heat_capacity_ratio: 1.35          # hot air/combustion gas at 500-1000 K (1.4 cold)
+      viscosity_ref_pa_s: 1.716e-5       # Sutherland's law for air (White, Viscous Fluid Flow)
+      viscosity_ref_temperature_k: 273.15  # reference temperature of the 1.716e-5 Pa s above
+      sutherland_constant_k: 110.4       # Sutherland constant of air (White)
+
+    oil:
+      # SAE 15W-40-like, Vogel law mu = a exp(b / (T - c)), fitted to 0.095 Pa s at 40 C and
+      # 0.0125 Pa s at 100 C with c fixed at 160 K. Check: 7.06e-5 * exp(1103 / 153.15)
+      # = 0.0948 Pa s at 313.15 K and 7.06e-5 * exp(1103 / 213.15) = 0.0125 Pa s at
+      # 373.15 K (exact fit: a = 7.057e-5, b = 1103.4). At 500 K: 1.8e-3 Pa s.
+      density_kg_per_m3: 850.0   # typical engine oil density at operating temperature
+      vogel_a_pa_s: 7.06e-5      # fit above
+      vogel_b_k: 1103.0          # fit above
+      vogel_c_k: 160.0           # fit above (chosen, typical of mineral engine oils)
+
+    contact:
+      roughness_m: 0.4e-6              # typical combined RMS roughness of a ring flank and a machined groove flank
+      asperity_coefficient_pa: 2000.0  # K_c = K E' A of Greenwood-Tripp/Hu (thesis eqs. 2.14-2.16): K ~ 2e-4 (sigma*beta*eta ~ 0.05), E' ~ 1e11 Pa, A = 4.4e-5
+      asperity_exponent: 6.804         # Hu et al. fit (thesis eq. 2.16)
+      min_clearance_m: 0.01e-6         # numerical floor, 1/40 of the roughness (closure, MODEL.md)
+
+    top_land:
+      radial_clearance_m: 0.45e-3  # typical cold top-land clearance of a 140 mm HD piston (steel/aluminium crown)
+      height_m: 12.0e-3            # typical HD diesel top land height (crown to top groove)
+      temperature_k: 520.0         # typical top-land gas temperature at full load
+      bore_expansion_m: 20.0e-6    # typical hot liner growth relative to the piston at the top of the liner
+
+    ring_names: [top, second, oil_control]   # pack order, top first (thesis: 2 compression rings + OCR)
+
+    rings:
+      top:
+        height_m: 3.0e-3             # typical HD keystone top ring height
+        width_m: 4.5e-3              # typical radial width for a 140 mm bore (about bore/31)
+        groove_height_m: 3.16e-3     # 160 um axial clearance at mid-width; with the keystone below it is 168 um at the ID end and 154 um at the OD end of the flank, thesis 3.1.1: "about 170 um" and "about 150 um"
+        groove_back_clearance_m: 0.5e-3   # typical radial clearance ring ID to groove root
+        density_kg_per_m3: 7300.0    # ductile cast iron
+        elastic_modulus_pa: 1.6e11   # ductile cast iron
+        tension_n: 30.0              # typical tangential tension of an HD top ring
+        gap_area_m2: 0.2e-6          # about end gap x 0.5 mm effective passage height
+        end_gap_m: 0.4e-3            # typical cold end gap of an HD top ring
+        static_twist_rad: 0.0        # thesis gives none; untwisted keystone ring
+        keystone_angle_rad: 0.1309   # 7.5 deg half-angle: the usual HD keystone (15 deg included)
+        groove_keystone_angle_rad: 0.1292  # 0.1 deg less than the ring: both OD clearances smaller than the ID ones, thesis 3.1.1 ("TOD1 less than at TID1 ... BOD1 less than at BID1")
+        groove_tilt_rad: 0.0         # thesis gives none; square-machined groove
+        upper_id_cut: {length_m: 0.3e-3, depth_m: 0.1e-3}   # typical ring ID edge chamfer; thesis 3.1.1 names a "ring cut"
+        upper_od_cut: {length_m: 0.2e-3, depth_m: 0.05e-3}  # typical edge break of the groove at the land OD
+        lower_id_cut: {length_m: 0.3e-3, depth_m: 0.1e-3}   # as upper_id_cut
+        lower_od_cut: {length_m: 0.2e-3, depth_m: 0.05e-3}  # as upper_od_cut
+        face_contact_offset_m: 0.0   # symmetric barrel face: contact at mid-height
+        friction_coefficient: 0.1    # typical boundary friction coefficient, ring/liner (closure)
+        friction_velocity_scale_m_per_s: 0.1  # regularisation only: far below the mean piston speed of 10 m/s
+        bore_expansion_m: 20.0e-6    # typical hot liner growth at the top ring (TDC position)
+        groove_temperature_k: 500.0  # typical top groove temperature of an HD diesel at full load
+        initial_groove_oil_fill: 0.1 # thesis 3.1: "a relative dry situation in the ring grooves"; 10 % as the thesis' IOFG in ch. 4
+        reservoirs:                  # thesis Table 3-1
+          tod_m: 10.0e-6
+          tid_m: 10.0e-6
+          bid_m: 10.0e-6
+          bod_m: 10.0e-6
+        land_below:                  # second land
+          radial_clearance_m: 0.35e-3  # typical: smaller than the top land, cooler
+          height_m: 6.0e-3             # typical HD second land height
+          temperature_k: 470.0         # typical, between top and second groove
+          bore_expansion_m: 15.0e-6    # typical, as at the second ring
+      second:
+        height_m: 2.5e-3             # typical HD second ring height
+        width_m: 4.2e-3              # typical radial width for a 140 mm bore
+        groove_height_m: 2.58e-3     # 80 um axial clearance, typical for a rectangular second ring
+        groove_back_clearance_m: 0.6e-3   # typical
+        density_kg_per_m3: 7300.0    # alloyed grey cast iron
+        elastic_modulus_pa: 1.6e11   # alloyed cast iron
+        tension_n: 25.0              # typical HD second ring tension
+        gap_area_m2: 0.4e-6          # about end gap x 0.5 mm
+        end_gap_m: 0.8e-3            # typical: wider than the top ring's to vent the second land
+        static_twist_rad: 0.0        # thesis gives none; untwisted
+        keystone_angle_rad: 0.0      # rectangular ring
+        groove_keystone_angle_rad: 0.0  # square groove
+        groove_tilt_rad: 0.0         # thesis gives none
+        upper_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        upper_od_cut: {length_m: 0.2e-3, depth_m: 0.05e-3}  # typical edge break of the groove at the land OD
+        lower_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        lower_od_cut: {length_m: 0.2e-3, depth_m: 0.05e-3}  # as upper_od_cut
+        face_contact_offset_m: -1.1e-3  # taper face: contact about 0.15 mm above the lower edge (half height 1.25 mm)
+        friction_coefficient: 0.1    # as the top ring
+        friction_velocity_scale_m_per_s: 0.1  # as the top ring
+        bore_expansion_m: 15.0e-6    # typical, less than at the top ring
+        groove_temperature_k: 450.0  # typical second groove temperature
+        initial_groove_oil_fill: 0.1 # as the top ring
+        reservoirs:                  # thesis Table 3-1
+          tod_m: 10.0e-6
+          tid_m: 10.0e-6
+          bid_m: 10.0e-6
+          bod_m: 10.0e-6
+        land_below:                  # third land
+          radial_clearance_m: 0.30e-3  # typical
+          height_m: 5.0e-3             # typical HD third land height
+          temperature_k: 430.0         # typical
+          bore_expansion_m: 10.0e-6    # typical, as at the oil ring
+      oil_control:
+        height_m: 4.0e-3             # typical two-piece HD oil control ring height
+        width_m: 3.5e-3              # typical radial width (body + spring)
+        groove_height_m: 4.05e-3     # 50 um axial clearance, typical
+        groove_back_clearance_m: 0.5e-3   # typical
+        density_kg_per_m3: 7800.0    # steel
+        elastic_modulus_pa: 2.1e11   # steel
+        tension_n: 90.0              # typical HD oil control ring tension (spring loaded)
+        gap_area_m2: 0.3e-6          # about end gap x 0.6 mm
+        end_gap_m: 0.5e-3            # typical
+        static_twist_rad: 0.0        # symmetric section
+        keystone_angle_rad: 0.0      # rectangular
+        groove_keystone_angle_rad: 0.0  # square groove
+        groove_tilt_rad: 0.0         # thesis gives none
+        upper_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        upper_od_cut: {length_m: 0.2e-3, depth_m: 0.05e-3}  # typical edge break of the groove at the land OD
+        lower_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        lower_od_cut: {length_m: 0.2e-3, depth_m: 0.05e-3}  # as upper_od_cut
+        face_contact_offset_m: 0.0   # two symmetric rails: contact load centred
+        friction_coefficient: 0.1    # as the top ring
+        friction_velocity_scale_m_per_s: 0.1  # as the top ring
+        bore_expansion_m: 10.0e-6    # typical, least at the lowest ring
+        groove_temperature_k: 420.0  # typical oil ring groove temperature
+        initial_groove_oil_fill: 0.1 # as the top ring
+        reservoirs:                  # thesis Table 3-1 (TOD3-BOD3: 5 um)
+          tod_m: 5.0e-6
+          tid_m: 5.0e-6
+          bid_m: 5.0e-6
+          bod_m: 5.0e-6
+        land_below:                  # skirt above the crankcase (only its clearance is used)
+          radial_clearance_m: 0.05e-3  # typical hot-running skirt clearance
+          height_m: 5.0e-3             # nominal; not used for the last land
+          temperature_k: 400.0         # typical, between the OCR groove (420 K) and the crankcase (360 K)
+          bore_expansion_m: 10.0e-6    # as at the oil ring
+
+    solver:
+      cells_per_flank: 40          # thesis 2.3: N control volumes per flank; 40 is the benchmark resolution
+      max_step_deg: 0.25           # at most one input interval
+      min_step_deg: 1.0e-5         # below this the step is reported as failed
+      newton_tolerance: 1.0e-10    # scaled residual, max norm
+      max_newton_iterations: 12    # before the step is cut
+
+    output:
+      input_interval_deg: 0.25     # input samples per crank angle
+      output_interval_deg: 0.5     # issue 2: CSV rows every 0.5 deg by default
+      profile_crank_angles_deg: [0.0, 180.0, 355.0, 363.0, 370.0, 540.0]  # gas exchange TDC, BDC, just before/after firing TDC (363 as thesis Fig. 4-36), and BDC

@@ -1,0 +1,339 @@
+//! Configuration files: YAML in the ROS 2 parameter-file shape, layered, overridable and
+//! range-checked.
+//!
+//! A file holds `<node_name>: { ros__parameters: { ... } }` (the node name is `ringpack` by
+//! default; `/ringpack` and the ROS wildcard `/**` are accepted too, the wildcard block being
+//! applied first). Inside `ros__parameters` every key is listed in `docs/config.md`. Because
+//! ROS parameters cannot be lists of mappings, the rings are a mapping keyed by ring name,
+//! and `ring_names` gives their order (top first).
+//!
+//! Loading goes: parse each file, take its node's `ros__parameters`, deep-merge the files
+//! in order (mappings key by key, other values replaced, a null value removes the key), apply
+//! `-p key=value` overrides (the key must exist), deserialise with unknown keys denied, check
+//! `ring_names` against `rings`, then check every value's range and the ring geometry's
+//! consistency, reporting all violations at once. Every error names the file (or override)
+//! and the key path below `ros__parameters` (`rings.top.reservoirs.bod_m`).
+
+mod error;
+mod tree;
+mod validate;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use serde_yaml_ng::{Mapping, Value};
+
+use crate::numerics::params::SolverParams;
+use crate::physics::params::{
+    ContactParams, GasParams, LandParams, OilParams, RingPackParams, RingParams,
+};
+use crate::run::params::OutputParams;
+
+pub use error::{ConfigError, RangeViolation};
+pub use tree::{flatten_parameters, parse_override, ROS_PARAMETERS_KEY, WILDCARD_NODE_KEY};
+
+use tree::{Provenance, Segment};
+
+/// The node name looked for by [`Config::load`] and [`Config::from_yaml_str`].
+pub const DEFAULT_NODE_NAME: &str = "ringpack";
+
+/// A loaded, checked configuration.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The ring pack (rings in `ring_names` order; `bore_m` from `engine.bore_m`).
+    pub ring_pack: RingPackParams,
+    /// Solver settings (`solver:`).
+    pub solver: SolverParams,
+    /// Output settings (`output:`).
+    pub output: OutputParams,
+    /// Engine geometry and speed (`engine:`), checked by its own type at merge.
+    // merge: becomes crate::physics::engine::EngineParams
+    pub engine: Value,
+    /// Cylinder pressure source (`cylinder_pressure:`).
+    // merge: becomes crate::physics::engine::CylinderPressureParams
+    pub cylinder_pressure: Value,
+    /// Piston kinematics source (`piston_kinematics:`).
+    // merge: becomes crate::physics::engine::PistonKinematicsParams
+    pub piston_kinematics: Value,
+    /// Directory of the first file (relative CSV paths are resolved against it); `.` for
+    /// a configuration made from a string.
+    pub base_dir: PathBuf,
+    /// The merged `ros__parameters` mapping, as loaded (after overrides).
+    pub parameters: Value,
+}
+
+/// The `ros__parameters` mapping, as written in the file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParameters {
+    engine: Value,
+    cylinder_pressure: Value,
+    piston_kinematics: Value,
+    crankcase_pressure_pa: f64,
+    crankcase_temperature_k: f64,
+    gas: GasParams,
+    oil: OilParams,
+    contact: ContactParams,
+    top_land: LandParams,
+    ring_names: Vec<String>,
+    rings: BTreeMap<String, RingParams>,
+    solver: SolverParams,
+    output: OutputParams,
+}
+
+impl Config {
+    /// Loads one file for node [`DEFAULT_NODE_NAME`].
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        Self::load_layered(&[path.to_path_buf()], &[], DEFAULT_NODE_NAME)
+    }
+
+    /// Loads several files for `node_name`, later files overriding earlier ones key by key
+    /// (deep merge of mappings; a null value removes a key), then applies `overrides`
+    /// (dotted keys such as `rings.top.reservoirs.bod_m` or `output.profile_crank_angles_deg[0]`;
+    /// each must name a key present in the merged files).
+    pub fn load_layered(
+        files: &[PathBuf],
+        overrides: &[(String, Value)],
+        node_name: &str,
+    ) -> Result<Config, ConfigError> {
+        if files.is_empty() {
+            return Err(ConfigError::MissingKey {
+                origin: "<no configuration file given>".to_string(),
+                path: ROS_PARAMETERS_KEY.to_string(),
+            });
+        }
+        let mut merged = Mapping::new();
+        let mut provenance = Provenance::default();
+        for file in files {
+            let origin = file.display().to_string();
+            let text = std::fs::read_to_string(file).map_err(|source| ConfigError::Read {
+                file: origin.clone(),
+                source,
+            })?;
+            merge_text(&text, &origin, node_name, &mut merged, &mut provenance)?;
+        }
+        for (key, value) in overrides {
+            tree::apply_override(&mut merged, key, value.clone(), &mut provenance)?;
+        }
+        let base_dir = match files[0].parent() {
+            Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        Self::from_parameters(merged, &provenance, base_dir)
+    }
+
+    /// Loads a configuration from text for node [`DEFAULT_NODE_NAME`]; `origin_name` names
+    /// it in error messages. `base_dir` is `.`.
+    pub fn from_yaml_str(text: &str, origin_name: &str) -> Result<Config, ConfigError> {
+        let mut merged = Mapping::new();
+        let mut provenance = Provenance::default();
+        merge_text(
+            text,
+            origin_name,
+            DEFAULT_NODE_NAME,
+            &mut merged,
+            &mut provenance,
+        )?;
+        Self::from_parameters(merged, &provenance, PathBuf::from("."))
+    }
+
+    /// The merged parameters as ROS 2 parameters: dotted leaf names (`rings.top.height_m`)
+    /// with their values (sequences are array parameters).
+    pub fn to_ros_parameters(&self) -> Vec<(String, Value)> {
+        flatten_parameters(&self.parameters)
+    }
+
+    /// Resolves a path from the configuration (e.g. a CSV trace) against [`Config::base_dir`].
+    pub fn resolve_path(&self, path: &Path) -> PathBuf {
+        if path.is_absolute() {
+            path.to_path_buf()
+        } else {
+            self.base_dir.join(path)
+        }
+    }
+
+    fn from_parameters(
+        merged: Mapping,
+        provenance: &Provenance,
+        base_dir: PathBuf,
+    ) -> Result<Config, ConfigError> {
+        let parameters = Value::Mapping(merged);
+        let raw: RawParameters =
+            serde_path_to_error::deserialize(&parameters).map_err(|e| classify(e, provenance))?;
+        let rings = order_rings(&raw.ring_names, raw.rings, provenance)?;
+        let bore_m = engine_bore(&raw.engine, provenance)?;
+        let ring_pack = RingPackParams {
+            ring_names: raw.ring_names,
+            rings,
+            top_land: raw.top_land,
+            crankcase_pressure_pa: raw.crankcase_pressure_pa,
+            crankcase_temperature_k: raw.crankcase_temperature_k,
+            gas: raw.gas,
+            oil: raw.oil,
+            contact: raw.contact,
+            bore_m,
+        };
+        let violations = validate::check(&ring_pack, &raw.solver, &raw.output, provenance);
+        if !violations.is_empty() {
+            return Err(ConfigError::OutOfRange(violations));
+        }
+        Ok(Config {
+            ring_pack,
+            solver: raw.solver,
+            output: raw.output,
+            engine: raw.engine,
+            cylinder_pressure: raw.cylinder_pressure,
+            piston_kinematics: raw.piston_kinematics,
+            base_dir,
+            parameters,
+        })
+    }
+}
+
+/// Parses one file's text and merges its node's parameters into `merged`.
+fn merge_text(
+    text: &str,
+    origin: &str,
+    node_name: &str,
+    merged: &mut Mapping,
+    provenance: &mut Provenance,
+) -> Result<(), ConfigError> {
+    let doc = tree::parse_document(text, origin)?;
+    for (_node_key, params) in tree::node_parameters(&doc, node_name, origin)? {
+        tree::merge_layer(merged, params, &mut Vec::new(), origin, provenance);
+    }
+    provenance.add_origin(origin);
+    Ok(())
+}
+
+/// Turns a deserialisation error into an unknown-key, missing-key or wrong-type error.
+fn classify(
+    e: serde_path_to_error::Error<serde_yaml_ng::Error>,
+    provenance: &Provenance,
+) -> ConfigError {
+    let path = match e.path().to_string() {
+        p if p == "." => String::new(),
+        p => p,
+    };
+    let message = e.inner().to_string();
+    let join = |name: &str| {
+        if path.is_empty() {
+            name.to_string()
+        } else {
+            format!("{path}.{name}")
+        }
+    };
+    if let Some(rest) = message.strip_prefix("missing field `") {
+        let name = rest.split('`').next().unwrap_or(rest);
+        return ConfigError::MissingKey {
+            origin: provenance.all(),
+            path: join(name),
+        };
+    }
+    if let Some(rest) = message.strip_prefix("unknown field `") {
+        let name = rest.split('`').next().unwrap_or(rest);
+        // serde_path_to_error's path already ends at the unknown key.
+        let full = if path.ends_with(name) {
+            path.clone()
+        } else {
+            join(name)
+        };
+        let expected =
+            rest.split_once(", ")
+                .map_or("no keys allowed here".to_string(), |(_, exp)| {
+                    exp.replace("expected one of", "allowed here:")
+                        .replace("expected", "allowed here:")
+                });
+        return ConfigError::UnknownKey {
+            origin: provenance.origin_of(&full),
+            path: full,
+            expected,
+        };
+    }
+    ConfigError::WrongType {
+        origin: provenance.origin_of(&path),
+        path: if path.is_empty() {
+            ROS_PARAMETERS_KEY.to_string()
+        } else {
+            path
+        },
+        message,
+    }
+}
+
+/// Orders the rings by `ring_names`, which must name each key of `rings` exactly once.
+fn order_rings(
+    names: &[String],
+    mut rings: BTreeMap<String, RingParams>,
+    provenance: &Provenance,
+) -> Result<Vec<RingParams>, ConfigError> {
+    let mut problems = Vec::new();
+    if names.is_empty() {
+        problems.push("ring_names is empty: at least 1 ring is needed".to_string());
+    }
+    for (i, name) in names.iter().enumerate() {
+        let valid = name
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !valid {
+            problems.push(format!(
+                "ring_names[{i}] = `{name}` is not a valid name (letters, digits and `_`, not \
+                 starting with a digit)"
+            ));
+        }
+        if names[..i].contains(name) {
+            problems.push(format!("ring_names[{i}] = `{name}` is listed twice"));
+        } else if !rings.contains_key(name) {
+            problems.push(format!(
+                "ring_names[{i}] = `{name}` has no entry rings.{name}"
+            ));
+        }
+    }
+    for key in rings.keys() {
+        if !names.contains(key) {
+            problems.push(format!("rings.{key} is not listed in ring_names"));
+        }
+    }
+    if !problems.is_empty() {
+        let mut origins = vec![provenance.origin_of("ring_names")];
+        let rings_origin = provenance.origin_of("rings");
+        if !origins.contains(&rings_origin) {
+            origins.push(rings_origin);
+        }
+        return Err(ConfigError::RingNames {
+            origin: origins.join(" + "),
+            detail: problems.join("; "),
+        });
+    }
+    Ok(names.iter().filter_map(|n| rings.remove(n)).collect())
+}
+
+/// Reads `engine.bore_m` (the engine section itself is checked by its own type).
+fn engine_bore(engine: &Value, provenance: &Provenance) -> Result<f64, ConfigError> {
+    let path = [Segment::Key("engine".into()), Segment::Key("bore_m".into())];
+    let key = tree::format_path(&path);
+    let Value::Mapping(map) = engine else {
+        return Err(ConfigError::WrongType {
+            origin: provenance.origin_of("engine"),
+            path: "engine".to_string(),
+            message: format!("expected a mapping, found a {}", tree::kind(engine)),
+        });
+    };
+    match map.get("bore_m") {
+        None => Err(ConfigError::MissingKey {
+            origin: provenance.all(),
+            path: key,
+        }),
+        Some(v) => v.as_f64().ok_or_else(|| ConfigError::WrongType {
+            origin: provenance.origin_of(&key),
+            path: key.clone(),
+            message: format!("expected a number (m), found a {}", tree::kind(v)),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests;
