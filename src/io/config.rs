@@ -251,6 +251,10 @@ fn classify(
             expected,
         };
     }
+    let message = message
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a non-negative integer")
+        .replace("expected a sequence", "expected a list");
     ConfigError::WrongType {
         origin: provenance.origin_of(&path),
         path: if path.is_empty() {

@@ -238,7 +238,7 @@ fn a_ring_can_be_dropped_by_a_later_layer() {
 
     // Overrides come last, and name themselves.
     let o = vec![("rings.top.tension_n".to_string(), Value::from(-2.0))];
-    let e = Config::load_layered(&[base.clone()], &o, "ringpack")
+    let e = Config::load_layered(std::slice::from_ref(&base), &o, "ringpack")
         .unwrap_err()
         .to_string();
     assert!(

@@ -31,6 +31,8 @@ use End::{Closed, Open};
 
 /// Formats a number for messages: plain for moderate magnitudes, exponent otherwise.
 pub(crate) fn fmt_num(x: f64) -> String {
+    // Round to 10 significant digits so that sums print without binary noise.
+    let x = format!("{x:.9e}").parse::<f64>().unwrap_or(x);
     let a = x.abs();
     if x == 0.0 || (1e-3..1e7).contains(&a) || !x.is_finite() {
         format!("{x}")
@@ -62,6 +64,12 @@ struct Checker<'a> {
 }
 
 impl Checker<'_> {
+    /// Whether any of `keys` already broke its own range (consistency rules between values
+    /// are skipped then, so that one bad value gives one message).
+    fn failed(&self, keys: &[&str]) -> bool {
+        self.out.iter().any(|v| keys.contains(&v.key.as_str()))
+    }
+
     /// Records a violation of `key` (value `value`) unless `ok`.
     fn rule(&mut self, key: &str, value: String, ok: bool, rule: impl FnOnce() -> String) {
         if !ok {
@@ -130,7 +138,8 @@ impl Checker<'_> {
             "m",
         );
         let hot = land.radial_clearance_m + d;
-        self.rule(&key, fmt_num(d), hot > 0.0, || {
+        let skip = self.failed(&[key.as_str(), format!("{p}.radial_clearance_m").as_str()]);
+        self.rule(&key, fmt_num(d), skip || hot > 0.0, || {
             format!(
                 "the hot land clearance {p}.radial_clearance_m + {p}.bore_expansion_m = {} m must be > 0",
                 fmt_num(hot)
@@ -219,7 +228,7 @@ impl Checker<'_> {
         self.rule(
             key,
             fmt_num(c.min_clearance_m),
-            c.min_clearance_m < c.roughness_m,
+            self.failed(&["contact.roughness_m"]) || c.min_clearance_m < c.roughness_m,
             || {
                 format!(
                     "must be < contact.roughness_m = {} m",
@@ -243,10 +252,11 @@ impl Checker<'_> {
             "m",
         );
         let axial = r.groove_height_m - r.height_m;
+        let heights_ok = !self.failed(&[k("height_m").as_str(), k("groove_height_m").as_str()]);
         self.rule(
             &k("groove_height_m"),
             fmt_num(r.groove_height_m),
-            axial > 0.0 && axial <= MAX_AXIAL_CLEARANCE_M,
+            !heights_ok || (axial > 0.0 && axial <= MAX_AXIAL_CLEARANCE_M),
             || {
                 format!(
                     "must exceed {p}.height_m = {} m by more than 0 and at most {} m \
@@ -301,7 +311,7 @@ impl Checker<'_> {
         self.rule(
             &k("face_contact_offset_m"),
             fmt_num(r.face_contact_offset_m),
-            r.face_contact_offset_m.abs() <= half,
+            !heights_ok || r.face_contact_offset_m.abs() <= half,
             || format!("|offset| must be <= {p}.height_m / 2 = {} m", fmt_num(half)),
         );
         self.range(
@@ -329,7 +339,8 @@ impl Checker<'_> {
         self.rule(
             &k("groove_temperature_k"),
             fmt_num(r.groove_temperature_k),
-            r.groove_temperature_k > oil.vogel_c_k,
+            self.failed(&[k("groove_temperature_k").as_str(), "oil.vogel_c_k"])
+                || r.groove_temperature_k > oil.vogel_c_k,
             || {
                 format!(
                     "must be above the Vogel pole oil.vogel_c_k = {} K",
@@ -380,6 +391,14 @@ impl Checker<'_> {
             ),
         ];
         for (flank, land_key, land, id_cut, od_cut) in flanks {
+            if self.failed(&[
+                k("width_m").as_str(),
+                k("bore_expansion_m").as_str(),
+                format!("{land_key}.radial_clearance_m").as_str(),
+                format!("{land_key}.bore_expansion_m").as_str(),
+            ]) {
+                continue;
+            }
             let hot_land = land.radial_clearance_m + land.bore_expansion_m;
             self.rule(
                 &format!("{land_key}.radial_clearance_m"),
@@ -441,7 +460,7 @@ impl Checker<'_> {
                 self.rule(
                     &k("groove_keystone_angle_rad"),
                     fmt_num(r.groove_keystone_angle_rad),
-                    !(axial > 0.0) || total > 0.0,
+                    !heights_ok || axial <= 0.0 || total > 0.0,
                     || {
                         format!(
                             "the ring does not fit its groove at the {end} end of the {flank} \

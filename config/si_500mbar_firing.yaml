@@ -1,0 +1,184 @@
+# SI engine at 500 mbar intake, firing: thesis chapter 4.1 (Ke Jia, MIT 2009). Engine of
+# Table 4-1 (bore 86.6 mm, stroke 88.0 mm, rod 158 mm, 3500 rpm, low load; the engine of
+# Przesmitzki [38]): two compression rings and a U-flex oil control ring. Cylinder pressure
+# as Fig. 4-1 ("the peak pressure is around 19 bars"); oil reservoirs of Table 4-3 ("oil
+# filling the lower 1st ring groove": 10-10-10-40 um, IOFG1 10 %).
+#
+# The thesis gives no ring or piston dimensions for this engine; the ring sizes below are
+# typical of an 86.6 mm passenger-car gasoline engine of the period, with the reasoning in
+# each comment. SI units, unit in the key name; floats with a decimal point (ROS doubles).
+# Key reference: docs/config.md.
+ringpack:
+  ros__parameters:
+    engine:
+      bore_m: 0.0866         # Table 4-1
+      stroke_m: 0.0880       # Table 4-1
+      rod_length_m: 0.158    # Table 4-1
+      pin_offset_m: 0.0      # thesis gives none; 0 (a typical SI offset of ~0.5 mm is left out)
+      speed_rpm: 3500.0      # Table 4-1
+    cylinder_pressure:
+      source: synthetic      # the thesis uses a measured trace (Fig. 4-1), not published as data
+      csv_path: ""           # columns crank_angle_deg,pressure_pa (used when source is csv)
+      synthetic:
+        mode: firing                   # thesis 4.1: firing at 500 mbar intake
+        intake_pressure_pa: 5.0e4      # thesis 4.1 / Fig. 4-1: 500 mbar intake
+        exhaust_pressure_pa: 1.05e5    # typical part-load exhaust back pressure, just above atmospheric
+        peak_pressure_pa: 1.9e6        # thesis 4.1: "the peak pressure is around 19 bars" (Fig. 4-1)
+        compression_ratio: 10.0        # typical SI compression ratio of the period; not in the thesis
+        polytropic_exponent: 1.3       # typical SI compression/expansion exponent
+        combustion_start_deg: -15.0    # relative to firing TDC (360 deg): typical part-load spark advance minus ignition delay
+        combustion_duration_deg: 55.0  # typical part-load SI burn duration (0-100 %)
+        wiebe_a: 5.0                   # usual Wiebe efficiency parameter (99.3 % burnt at the end)
+        wiebe_m: 2.0                   # usual Wiebe form factor
+    piston_kinematics:
+      source: slider_crank   # from the engine geometry above
+      csv_path: ""           # used when source is csv
+
+    crankcase_pressure_pa: 101325.0   # thesis 4.1: "crankcase pressure remains near atmospheric"
+    crankcase_temperature_k: 360.0    # typical crankcase gas temperature (sump at about 90 C)
+
+    gas:
+      gas_constant_j_per_kg_k: 287.0     # air; stoichiometric SI exhaust gas differs by < 1 %
+      heat_capacity_ratio: 1.35          # hot air/combustion gas (1.4 cold)
+      viscosity_ref_pa_s: 1.716e-5       # Sutherland's law for air (White, Viscous Fluid Flow)
+      viscosity_ref_temperature_k: 273.15  # reference temperature of the 1.716e-5 Pa s above
+      sutherland_constant_k: 110.4       # Sutherland constant of air (White)
+
+    oil:
+      # Thesis gives no oil; the same SAE 15W-40-like Vogel fit as the HD baseline (0.095 Pa s
+      # at 40 C, 0.0125 Pa s at 100 C; checked in hd_diesel_baseline.yaml), so that the
+      # example engines differ only in engine and rings.
+      density_kg_per_m3: 850.0   # typical engine oil density at operating temperature
+      vogel_a_pa_s: 7.06e-5      # fit, see hd_diesel_baseline.yaml
+      vogel_b_k: 1103.0          # fit
+      vogel_c_k: 160.0           # fit
+
+    contact:
+      roughness_m: 0.4e-6              # typical combined RMS roughness of ring and groove flanks
+      asperity_coefficient_pa: 2000.0  # Greenwood-Tripp/Hu K_c, as the HD baseline (thesis eqs. 2.14-2.16)
+      asperity_exponent: 6.804         # Hu et al. fit (thesis eq. 2.16)
+      min_clearance_m: 0.01e-6         # numerical floor, 1/40 of the roughness (closure, MODEL.md)
+
+    top_land:
+      radial_clearance_m: 0.40e-3  # typical cold top-land clearance of an 86.6 mm aluminium piston
+      height_m: 5.0e-3             # typical passenger-car SI top land height
+      temperature_k: 480.0         # typical top-land gas temperature at 3500 rpm part load
+      bore_expansion_m: 10.0e-6    # typical hot liner growth relative to the piston, top of the liner
+
+    ring_names: [top, second, oil_control]   # thesis 4.1: two compression rings and a U-flex OCR
+
+    rings:
+      top:
+        height_m: 1.2e-3             # typical modern SI top ring height (1.2 mm)
+        width_m: 3.5e-3              # typical radial width for an 86.6 mm bore
+        groove_height_m: 1.24e-3     # 40 um axial clearance, typical; BOD1 = 40 um (Table 4-3) then fills the lower flank gap
+        groove_back_clearance_m: 0.4e-3   # typical
+        density_kg_per_m3: 7800.0    # steel (typical nitrided steel top ring)
+        elastic_modulus_pa: 2.1e11   # steel
+        tension_n: 8.0               # typical low-tension SI top ring
+        gap_area_m2: 0.07e-6         # about end gap x 0.3 mm effective passage height
+        end_gap_m: 0.25e-3           # typical cold end gap
+        static_twist_rad: 0.0        # thesis gives none; untwisted
+        keystone_angle_rad: 0.0      # rectangular ring (typical SI top ring)
+        groove_keystone_angle_rad: 0.0  # square groove
+        groove_tilt_rad: 0.0         # thesis gives none
+        upper_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        upper_od_cut: {length_m: 0.1e-3, depth_m: 0.02e-3}  # typical edge break of the groove at the land OD
+        lower_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        lower_od_cut: {length_m: 0.1e-3, depth_m: 0.02e-3}  # as upper_od_cut
+        face_contact_offset_m: 0.0   # symmetric barrel face
+        friction_coefficient: 0.1    # typical boundary friction coefficient (closure)
+        friction_velocity_scale_m_per_s: 0.1  # regularisation only: far below the mean piston speed of 10 m/s
+        bore_expansion_m: 10.0e-6    # typical, as at the top land
+        groove_temperature_k: 460.0  # typical top groove temperature at part load
+        initial_groove_oil_fill: 0.1 # Table 4-3: IOFG1 10 %
+        reservoirs:                  # Table 4-3
+          tod_m: 10.0e-6
+          tid_m: 10.0e-6
+          bid_m: 10.0e-6
+          bod_m: 40.0e-6
+        land_below:                  # second land
+          radial_clearance_m: 0.30e-3  # typical
+          height_m: 3.5e-3             # typical SI second land height
+          temperature_k: 440.0         # typical
+          bore_expansion_m: 8.0e-6     # typical, as at the second ring
+      second:
+        height_m: 1.5e-3             # typical SI second ring height
+        width_m: 3.6e-3              # typical radial width
+        groove_height_m: 1.54e-3     # 40 um axial clearance, typical
+        groove_back_clearance_m: 0.45e-3  # typical
+        density_kg_per_m3: 7300.0    # grey cast iron (typical Napier second ring)
+        elastic_modulus_pa: 1.0e11   # grey cast iron
+        tension_n: 7.0               # typical SI second ring tension
+        gap_area_m2: 0.15e-6         # about end gap x 0.33 mm
+        end_gap_m: 0.45e-3           # typical: wider than the top ring's to vent the second land
+        static_twist_rad: 0.0        # thesis 1.2 says Napier rings have a positive static twist but gives no value; 0 here
+        keystone_angle_rad: 0.0      # rectangular base shape (thesis 1.2, Fig. 1-3: typical SI second rings)
+        groove_keystone_angle_rad: 0.0  # square groove
+        groove_tilt_rad: 0.0         # thesis gives none
+        upper_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        upper_od_cut: {length_m: 0.1e-3, depth_m: 0.02e-3}  # typical groove edge break
+        lower_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        lower_od_cut: {length_m: 0.1e-3, depth_m: 0.02e-3}  # groove edge break; the Napier hook itself is not modelled
+        face_contact_offset_m: -0.6e-3  # taper face: contact near the lower edge (half height 0.75 mm)
+        friction_coefficient: 0.1    # as the top ring
+        friction_velocity_scale_m_per_s: 0.1  # as the top ring
+        bore_expansion_m: 8.0e-6     # typical, less than at the top ring
+        groove_temperature_k: 430.0  # typical
+        initial_groove_oil_fill: 0.1 # not given for ring 2; 10 % as ring 1
+        reservoirs:                  # not given for ring 2 in ch. 4; Table 3-1's 10 um
+          tod_m: 10.0e-6
+          tid_m: 10.0e-6
+          bid_m: 10.0e-6
+          bod_m: 10.0e-6
+        land_below:                  # third land
+          radial_clearance_m: 0.25e-3  # typical
+          height_m: 3.0e-3             # typical SI third land height
+          temperature_k: 420.0         # typical
+          bore_expansion_m: 6.0e-6     # typical, as at the oil ring
+      oil_control:
+        height_m: 2.5e-3             # typical U-flex oil ring height for this bore
+        width_m: 2.8e-3              # typical U-flex radial width
+        groove_height_m: 2.54e-3     # 40 um axial clearance, typical
+        groove_back_clearance_m: 0.3e-3   # typical
+        density_kg_per_m3: 7800.0    # steel (U-flex is a one-piece steel ring)
+        elastic_modulus_pa: 2.1e11   # steel
+        tension_n: 25.0              # typical low-tension SI oil ring
+        gap_area_m2: 0.12e-6         # about end gap x 0.3 mm
+        end_gap_m: 0.4e-3            # typical
+        static_twist_rad: 0.0        # symmetric section
+        keystone_angle_rad: 0.0      # rectangular envelope
+        groove_keystone_angle_rad: 0.0  # square groove
+        groove_tilt_rad: 0.0         # thesis gives none
+        upper_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        upper_od_cut: {length_m: 0.1e-3, depth_m: 0.02e-3}  # typical groove edge break
+        lower_id_cut: {length_m: 0.0, depth_m: 0.0}         # none
+        lower_od_cut: {length_m: 0.1e-3, depth_m: 0.02e-3}  # as upper_od_cut
+        face_contact_offset_m: 0.0   # two symmetric rails
+        friction_coefficient: 0.1    # as the top ring
+        friction_velocity_scale_m_per_s: 0.1  # as the top ring
+        bore_expansion_m: 6.0e-6     # typical, least at the lowest ring
+        groove_temperature_k: 410.0  # typical
+        initial_groove_oil_fill: 0.1 # not given for ring 3; 10 % as ring 1
+        reservoirs:                  # not given for ring 3 in ch. 4; Table 3-1's 5 um
+          tod_m: 5.0e-6
+          tid_m: 5.0e-6
+          bid_m: 5.0e-6
+          bod_m: 5.0e-6
+        land_below:                  # skirt above the crankcase (only its clearance is used)
+          radial_clearance_m: 0.03e-3  # typical hot-running skirt clearance of an aluminium SI piston
+          height_m: 5.0e-3             # nominal; not used for the last land
+          temperature_k: 395.0         # typical, between the OCR groove and the crankcase
+          bore_expansion_m: 6.0e-6     # as at the oil ring
+
+    solver:
+      cells_per_flank: 40          # as the HD baseline
+      max_step_deg: 0.25           # at most one input interval
+      min_step_deg: 1.0e-5         # below this the step is reported as failed
+      newton_tolerance: 1.0e-10    # scaled residual, max norm
+      max_newton_iterations: 12    # before the step is cut
+
+    output:
+      input_interval_deg: 0.25     # input samples per crank angle
+      output_interval_deg: 0.5     # issue 2: CSV rows every 0.5 deg by default
+      profile_crank_angles_deg: [0.0, 180.0, 355.0, 363.0, 370.0, 540.0]  # gas exchange TDC, BDC, around firing TDC (363 as thesis Fig. 4-36), BDC
