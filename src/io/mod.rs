@@ -1,3 +1,4 @@
-//! Configuration files, input traces, CSV and JSON outputs.
+//! I/O: configuration files, input traces, CSV and JSON outputs.
 
+pub mod config;
 pub mod trace;
