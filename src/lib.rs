@@ -13,9 +13,11 @@
 //! - [`io`]: configuration files, traces, CSV and JSON outputs.
 //! - [`run`]: the simulation driver shared by the command line and the ROS node.
 //! - [`cli`]: the `ringpack` command line.
+//! - [`ros`]: the ROS 2 face: message types, `--ros-args`, loopback-only DDS contexts.
 
 pub mod cli;
 pub mod io;
 pub mod numerics;
 pub mod physics;
+pub mod ros;
 pub mod run;

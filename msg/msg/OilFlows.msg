@@ -1,0 +1,32 @@
+# Oil flow at every oil reservoir boundary of every ring/groove clearance, with accumulation, and
+# each groove's oil inventory, at one input sample. All arrays have the length of ring_names.
+# Boundaries: tod = top (upper flank) at the OD, tid = top at the ID, bid = bottom (lower flank)
+# at the ID, bod = bottom at the OD.
+
+# Stamp of the input sample this output belongs to.
+std_msgs/Header header
+
+# Crank angle of that input sample, rad.
+float64 crank_angle
+
+# Ring names, top to bottom.
+string[] ring_names
+
+# Oil mass flow at each boundary, kg/s, positive into the flank clearance from the reservoir.
+# Whole circumference.
+float64[] tod
+float64[] tid
+float64[] bid
+float64[] bod
+
+# Oil mass through each boundary since the start of the current engine cycle, kg (same sign).
+float64[] tod_accumulated
+float64[] tid_accumulated
+float64[] bid_accumulated
+float64[] bod_accumulated
+
+# Oil mass held in each groove (both flank clearances and the groove back), kg.
+float64[] groove_oil_mass
+
+# d(groove_oil_mass)/dt, kg/s.
+float64[] groove_fill_rate

@@ -1,0 +1,214 @@
+//! DDS participants for the node, its tools and its tests: loopback-only unless asked otherwise.
+//!
+//! # Deviation from ROS 2 defaults
+//!
+//! ROS 2 (Jazzy) discovers on the whole subnet unless `ROS_LOCALHOST_ONLY=1` or
+//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` is set. This project runs where DDS traffic must
+//! not leave the host, so **its default is loopback only**; all interfaces are used only when
+//! the user explicitly opts in with `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` (and
+//! `ROS_LOCALHOST_ONLY` is not `1`, which, as in ROS 2, wins over the range).
+//!
+//! Loopback only means the RustDDS participant is built with
+//! `DomainParticipantBuilder::with_only_networks([127.0.0.1])`: multicast is joined and sent
+//! only on the listed interfaces (the loopback interface has no multicast flag on Linux, so no
+//! multicast at all), and only 127.0.0.1 locators are announced. Participants on the host find
+//! each other through RustDDS's same-host loopback discovery (SPDP sent by unicast to the
+//! well-known ports on 127.0.0.1, on by default).
+
+use std::net::{IpAddr, Ipv4Addr};
+
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::Context;
+
+/// Environment variable: the DDS domain (0..=232), as in ROS 2.
+pub const ENV_DOMAIN_ID: &str = "ROS_DOMAIN_ID";
+/// Environment variable: `1` restricts DDS to 127.0.0.1 (ROS 2, deprecated in Jazzy).
+pub const ENV_LOCALHOST_ONLY: &str = "ROS_LOCALHOST_ONLY";
+/// Environment variable: `LOCALHOST`, `SUBNET`, `OFF` or `SYSTEM_DEFAULT` (ROS 2 Jazzy).
+pub const ENV_DISCOVERY_RANGE: &str = "ROS_AUTOMATIC_DISCOVERY_RANGE";
+
+/// The largest domain id ROS 2 allows (with the default RTPS port mapping).
+pub const MAX_DOMAIN_ID: u16 = 232;
+
+/// Which network interfaces DDS may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscoveryRange {
+    /// 127.0.0.1 only (this project's default).
+    Localhost,
+    /// Every interface (explicit opt-in with `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`).
+    Subnet,
+}
+
+impl DiscoveryRange {
+    /// The interface filter for `DomainParticipantBuilder::with_only_networks`, `None` for
+    /// all interfaces.
+    pub fn networks(self) -> Option<Vec<IpAddr>> {
+        match self {
+            Self::Localhost => Some(vec![IpAddr::V4(Ipv4Addr::LOCALHOST)]),
+            Self::Subnet => None,
+        }
+    }
+}
+
+/// Errors in making a DDS context.
+#[derive(Debug, thiserror::Error)]
+pub enum ContextError {
+    /// `ROS_DOMAIN_ID` is not a number in 0..=232.
+    #[error("{ENV_DOMAIN_ID}={0:?} is not a domain id in 0..={MAX_DOMAIN_ID}")]
+    BadDomainId(String),
+    /// RustDDS or ros2-client could not create the participant.
+    #[error("cannot create the DDS participant: {0}")]
+    Create(String),
+}
+
+/// The discovery range from a variable lookup (`std::env::var` in [`dds_networks_from_env`];
+/// a map in tests). See the module documentation for the rules.
+pub fn discovery_range_from(lookup: impl Fn(&str) -> Option<String>) -> DiscoveryRange {
+    if lookup(ENV_LOCALHOST_ONLY).is_some_and(|v| v.trim() == "1") {
+        return DiscoveryRange::Localhost;
+    }
+    match lookup(ENV_DISCOVERY_RANGE) {
+        Some(v) if v.trim().eq_ignore_ascii_case("SUBNET") => DiscoveryRange::Subnet,
+        // LOCALHOST, OFF (no automatic discovery: the closest we have is loopback),
+        // SYSTEM_DEFAULT, unset, empty or unknown: the project default.
+        _ => DiscoveryRange::Localhost,
+    }
+}
+
+/// The discovery range from the process environment.
+pub fn discovery_range_from_env() -> DiscoveryRange {
+    discovery_range_from(|k| std::env::var(k).ok())
+}
+
+/// The interfaces DDS may use according to the environment: `Some([127.0.0.1])` (the default,
+/// and with `ROS_LOCALHOST_ONLY=1` or `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`), or `None`
+/// (all interfaces) only with `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`.
+pub fn dds_networks_from_env() -> Option<Vec<IpAddr>> {
+    discovery_range_from_env().networks()
+}
+
+/// The domain id: `explicit` if given, else `ROS_DOMAIN_ID` (via `lookup`), else 0. An unset or
+/// empty variable means 0, as in ROS 2; anything else that is not in 0..=232 is an error.
+pub fn domain_id_from(
+    explicit: Option<u16>,
+    lookup: impl Fn(&str) -> Option<String>,
+) -> Result<u16, ContextError> {
+    if let Some(d) = explicit {
+        return if d <= MAX_DOMAIN_ID {
+            Ok(d)
+        } else {
+            Err(ContextError::BadDomainId(d.to_string()))
+        };
+    }
+    match lookup(ENV_DOMAIN_ID) {
+        None => Ok(0),
+        Some(v) if v.trim().is_empty() => Ok(0),
+        Some(v) => match v.trim().parse::<u16>() {
+            Ok(d) if d <= MAX_DOMAIN_ID => Ok(d),
+            _ => Err(ContextError::BadDomainId(v)),
+        },
+    }
+}
+
+/// A ros2-client [`Context`] on a participant restricted to `networks` (`None`: all
+/// interfaces). Tests use this with [`DiscoveryRange::Localhost`] directly, whatever the
+/// environment says.
+pub fn make_context_on(
+    domain_id: u16,
+    networks: Option<&[IpAddr]>,
+) -> Result<Context, ContextError> {
+    let mut builder = DomainParticipantBuilder::new(domain_id);
+    if let Some(nets) = networks {
+        builder = builder.with_only_networks(nets.iter().copied());
+    }
+    let participant = builder
+        .build()
+        .map_err(|e| ContextError::Create(format!("{e:?}")))?;
+    Context::from_domain_participant(participant)
+        .map_err(|e| ContextError::Create(format!("{e:?}")))
+}
+
+/// A loopback-only ros2-client [`Context`] on `domain_id` (for tests and examples).
+pub fn make_loopback_context(domain_id: u16) -> Result<Context, ContextError> {
+    make_context_on(domain_id, DiscoveryRange::Localhost.networks().as_deref())
+}
+
+/// The node's ros2-client [`Context`]: domain `domain_id` if given, else `ROS_DOMAIN_ID`, else
+/// 0; interfaces from [`dds_networks_from_env`] (loopback unless
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`). Two nodes in one process need two contexts.
+pub fn make_context(domain_id: Option<u16>) -> Result<Context, ContextError> {
+    let domain = domain_id_from(domain_id, |k| std::env::var(k).ok())?;
+    make_context_on(domain, dds_networks_from_env().as_deref())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    fn env(pairs: &[(&str, &str)]) -> impl Fn(&str) -> Option<String> {
+        let m: HashMap<String, String> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        move |k| m.get(k).cloned()
+    }
+
+    #[test]
+    fn default_is_loopback() {
+        assert_eq!(discovery_range_from(env(&[])), DiscoveryRange::Localhost);
+        assert_eq!(
+            DiscoveryRange::Localhost.networks(),
+            Some(vec![IpAddr::V4(Ipv4Addr::LOCALHOST)])
+        );
+    }
+
+    #[test]
+    fn ros_variables() {
+        use DiscoveryRange::*;
+        let r = |p: &[(&str, &str)]| discovery_range_from(env(p));
+        assert_eq!(r(&[(ENV_LOCALHOST_ONLY, "1")]), Localhost);
+        assert_eq!(r(&[(ENV_DISCOVERY_RANGE, "LOCALHOST")]), Localhost);
+        assert_eq!(r(&[(ENV_DISCOVERY_RANGE, "SUBNET")]), Subnet);
+        assert_eq!(r(&[(ENV_DISCOVERY_RANGE, "subnet")]), Subnet);
+        assert_eq!(r(&[(ENV_DISCOVERY_RANGE, "SYSTEM_DEFAULT")]), Localhost);
+        assert_eq!(r(&[(ENV_DISCOVERY_RANGE, "OFF")]), Localhost);
+        assert_eq!(r(&[(ENV_DISCOVERY_RANGE, "bogus")]), Localhost);
+        assert_eq!(r(&[(ENV_LOCALHOST_ONLY, "0")]), Localhost);
+        // ROS_LOCALHOST_ONLY=1 wins over SUBNET, as in ROS 2.
+        assert_eq!(
+            r(&[(ENV_LOCALHOST_ONLY, "1"), (ENV_DISCOVERY_RANGE, "SUBNET")]),
+            Localhost
+        );
+        assert_eq!(
+            r(&[(ENV_LOCALHOST_ONLY, "0"), (ENV_DISCOVERY_RANGE, "SUBNET")]),
+            Subnet
+        );
+        assert_eq!(Subnet.networks(), None);
+    }
+
+    #[test]
+    fn domain_id() {
+        assert_eq!(domain_id_from(None, env(&[])).ok(), Some(0));
+        assert_eq!(
+            domain_id_from(None, env(&[(ENV_DOMAIN_ID, "")])).ok(),
+            Some(0)
+        );
+        assert_eq!(
+            domain_id_from(None, env(&[(ENV_DOMAIN_ID, " 42 ")])).ok(),
+            Some(42)
+        );
+        assert_eq!(
+            domain_id_from(Some(7), env(&[(ENV_DOMAIN_ID, "42")])).ok(),
+            Some(7)
+        );
+        for bad in ["233", "-1", "x", "1e3"] {
+            let e = domain_id_from(None, env(&[(ENV_DOMAIN_ID, bad)]));
+            assert!(
+                matches!(e, Err(ContextError::BadDomainId(ref v)) if v == bad),
+                "{bad}"
+            );
+        }
+        assert!(domain_id_from(Some(300), env(&[])).is_err());
+    }
+}
