@@ -75,6 +75,9 @@ fn flank(ring: &str, flank: &str, n: usize) -> FlankProfile {
     }
 }
 
+/// Decodes bytes and compares them with a sample.
+type CheckBack = Box<dyn Fn(&[u8]) -> Result<(), String>>;
+
 /// One case: a name, the ROS type name and the serialised value (bytes + JSON).
 struct Case {
     name: String,
@@ -82,7 +85,7 @@ struct Case {
     wire: Vec<u8>,
     json: serde_json::Value,
     /// Decodes the rosbags bytes and compares them with the sample.
-    check_back: Box<dyn Fn(&[u8]) -> Result<(), String>>,
+    check_back: CheckBack,
 }
 
 fn case<M>(name: &str, msg: M) -> Case
