@@ -363,6 +363,11 @@ impl NameResolver {
             .replace("{node}", &self.node_name)
             .replace("{namespace}", &self.namespace)
             .replace("{ns}", &self.namespace);
+        // `{ns}/x` in the root namespace substitutes to `//x`.
+        let name = match name.strip_prefix("//") {
+            Some(rest) => format!("/{rest}"),
+            None => name,
+        };
         if name == "~" {
             self.fully_qualified_node_name()
         } else if let Some(rest) = name.strip_prefix("~/") {
@@ -911,6 +916,7 @@ mod tests {
         assert_eq!(root.resolve_topic("~"), "/ringpack");
         assert_eq!(root.resolve_topic("/abs/y"), "/abs/y");
         assert_eq!(root.fully_qualified_node_name(), "/ringpack");
+        assert_eq!(root.resolve_topic("{ns}/x"), "/x");
 
         let ns = resolver("--ros-args -r __ns:=/cyl3");
         assert_eq!(ns.resolve_topic("x"), "/cyl3/x");
