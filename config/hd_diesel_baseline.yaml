@@ -114,8 +114,8 @@ ringpack:
         density_kg_per_m3: 7300.0    # alloyed grey cast iron
         elastic_modulus_pa: 1.6e11   # alloyed cast iron
         tension_n: 25.0              # typical HD second ring tension
-        gap_area_m2: 0.4e-6          # about end gap x 0.5 mm
-        end_gap_m: 0.8e-3            # typical: wider than the top ring's to vent the second land
+        gap_area_m2: 0.8e-6          # about end gap x 0.65 mm; design practice: the second-ring gap is 2-3x the top ring's, to vent the second land below the cylinder pressure after blowdown (a smaller gap lets the second land lift the top ring, see docs/validation notes)
+        end_gap_m: 1.2e-3            # typical: wider than the top ring's to vent the second land
         static_twist_rad: 0.0        # thesis gives none; untwisted
         keystone_angle_rad: 0.0      # rectangular ring
         groove_keystone_angle_rad: 0.0  # square groove
@@ -148,7 +148,7 @@ ringpack:
         density_kg_per_m3: 7800.0    # steel
         elastic_modulus_pa: 2.1e11   # steel
         tension_n: 90.0              # typical HD oil control ring tension (spring loaded)
-        gap_area_m2: 0.3e-6          # about end gap x 0.6 mm
+        gap_area_m2: 2.0e-6          # end gap (0.5 mm x 0.6 mm) plus the drain holes of the oil-ring groove to the crankcase, lumped into one orifice (the model has no separate drain path)
         end_gap_m: 0.5e-3            # typical
         static_twist_rad: 0.0        # symmetric section
         keystone_angle_rad: 0.0      # rectangular

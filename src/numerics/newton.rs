@@ -25,8 +25,9 @@ pub trait NonlinearSystem {
     fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), Self::Error>;
     /// Map an iterate onto the physical set, in place.
     fn project(&self, y: &mut [f64]);
-    /// Scales of the unknowns and of the residual rows.
-    fn scales(&self, unknown: &mut [f64], residual: &mut [f64]);
+    /// Scales of the unknowns and of the residual rows near state `y` (a scale may grow
+    /// with the state's magnitude, which makes the tolerance relative there).
+    fn scales(&self, y: &[f64], unknown: &mut [f64], residual: &mut [f64]);
 }
 
 /// Newton settings.
@@ -206,8 +207,8 @@ impl Newton {
     ) -> Result<usize, NewtonError> {
         self.ensure(sys, y)?;
         self.stats.solves += 1;
-        sys.scales(&mut self.u, &mut self.s);
         sys.project(y);
+        sys.scales(y, &mut self.u, &mut self.s);
         self.eval_with_jacobian(sys, y, false)?;
         let mut f = half_sq(&self.r, &self.s);
         let tol = self.settings.tolerance;
@@ -219,7 +220,12 @@ impl Newton {
                 )));
             }
             if std::env::var_os("RINGPACK_DEBUG_NEWTON").is_some() {
-                eprintln!("newton it {it}: |r_s| = {norm:.3e} at row {worst}, f = {f:.3e}");
+                let w0 = worst & !1;
+                eprintln!(
+                    "newton it {it}: |r_s| = {norm:.3e} at row {worst}, f = {f:.3e}; y[{w0}..] = {:?} r_s = {:?}",
+                    &y[w0..(w0 + 4).min(y.len())],
+                    (w0..(w0 + 4).min(y.len())).map(|k| self.r[k] / self.s[k]).collect::<Vec<_>>()
+                );
             }
             if norm < tol {
                 return Ok(it);
@@ -343,7 +349,7 @@ mod tests {
         fn project(&self, y: &mut [f64]) {
             y[1] = y[1].max(0.0);
         }
-        fn scales(&self, u: &mut [f64], s: &mut [f64]) {
+        fn scales(&self, _y: &[f64], u: &mut [f64], s: &mut [f64]) {
             u.iter_mut().for_each(|v| *v = 1.0);
             s.iter_mut().for_each(|v| *v = 1.0);
         }

@@ -9,7 +9,7 @@
 //!   the mass flux `G = (1-phi_up)^3 h_f^3 (p_L^2 - p_R^2) / (24 mu_gas R T d)`.
 //!
 //! `phi_up` is the oil fraction of the upstream cell (the one with the higher pressure;
-//! blended over a few pascals of pressure difference, see [`UPWIND_BLEND_PA`]),
+//! smoothed over a few pascals of pressure difference, see [`UPWIND_BAND_PA`]),
 //! `h_f` the mean clearance of the two cells and `d` the distance between the two
 //! pressure points. Squeeze is carried by the time derivative of `h`.
 //!
@@ -25,17 +25,34 @@
 
 use super::geometry::FlankGeometry;
 
-/// Oil conductance factor `phi_c = phi^2 (3 - phi) / 2` and its derivative (eq. 2.10).
+/// Oil conductance factor `phi_c = phi^2 (3 - phi) / 2` and its derivative (eq. 2.10),
+/// extended by 0 below `phi = 0` (C1) and by the same cubic just above 1 (where Newton
+/// iterates may pass, see [`PHI_SLACK`]).
 pub fn oil_conductance(phi: f64) -> (f64, f64) {
-    let p = phi.clamp(0.0, 1.0);
+    let p = phi.clamp(0.0, 1.0 + PHI_SLACK);
     (0.5 * p * p * (3.0 - p), 1.5 * p * (2.0 - p))
 }
 
-/// Gas conductance factor `(1 - phi)^3` and its derivative (eq. 2.13).
+/// Gas conductance factor `(1 - phi)^3` and its derivative (eq. 2.13), extended by 0
+/// above `phi = 1` (C2) and by the same cubic just below 0.
 pub fn gas_conductance(phi: f64) -> (f64, f64) {
-    let q = 1.0 - phi.clamp(0.0, 1.0);
+    let q = (1.0 - phi.clamp(-PHI_SLACK, 1.0)).max(0.0);
     (q * q * q, -3.0 * q * q)
 }
+
+/// How far outside [0, 1] a Newton iterate's oil fraction may go (projection box
+/// `[-PHI_SLACK, 1 + PHI_SLACK]`).
+///
+/// Deviation from MODEL.md's "keep phi in [0, 1] inside the iteration", on purpose: a
+/// cell filling up needs its pressure to rise, but at `phi = 1` the gas equation has no
+/// pressure derivative (`d/dp (1 - phi) h p = 0`), so a projection onto `phi <= 1` stalls
+/// Newton with the oil and gas residuals of that cell stuck at opposite values (seen on
+/// the HD baseline just after peak pressure). Converged states still satisfy
+/// `0 <= phi <= 1` to the tolerance, by the structure of the equations: gas can only
+/// enter a cell with `phi >= 1` (its outflow conductance is 0), so its gas content
+/// `(1 - phi) h p` stays non-negative; likewise oil cannot leave a cell with `phi <= 0`
+/// (see [`UPWIND_BAND_PA`]). Outputs clamp to [0, 1].
+pub const PHI_SLACK: f64 = 0.05;
 
 /// Smooth floor (closure for the clearance, see [`crate::physics::params::ContactParams`],
 /// and for the groove gas volume): `h` above `2 h_min`, `h_min + h^2/(4 h_min)` between 0
@@ -91,14 +108,30 @@ pub struct FlankFluids {
     pub rt_j_per_kg: f64,
 }
 
-/// Pressure difference over which the upwind choice of the oil fraction is blended, Pa
-/// (closure): the conductances are `w K(phi_L) + (1 - w) K(phi_R)` with
-/// `w = (1 + tanh((p_L - p_R)/UPWIND_BLEND_PA))/2`. A sharp switch makes the flux's
-/// derivative jump where two cells' pressures cross, and Newton then stalls on that row;
-/// the blend is smooth, and since the flux is `K dp`, the extra term `dp dK/d(dp)` stays
-/// below `|K_L - K_R|/2` however small the band. Away from `|dp| ~ 10 Pa` it is plain
-/// upwinding.
-pub const UPWIND_BLEND_PA: f64 = 10.0;
+/// Half-width of the pressure-difference band in which the upwind switch is smoothed, Pa
+/// (closure).
+///
+/// The flux through a face is `K(phi_L) s(dp) - K(phi_R) s(-dp)` (times the face's
+/// geometric factor), with `s` a smooth positive part: `s(x) = x` for `x >= d`, `0` for
+/// `x <= -d`, `(x + d)^2 / (4 d)` between, so that `s(x) - s(-x) = x` exactly. Outside the
+/// band this is plain upwinding; inside it is C1, so Newton does not stall where two
+/// cells' pressures cross. Each cell's outflow is proportional to its own conductance, so
+/// an empty cell (no oil, or no gas) cannot lose what it does not have: the oil fraction
+/// stays in [0, 1]. With equal conductances the flux is exactly `K dp`. The price is a
+/// flux of at most `|K_L - K_R| d / 4` at zero pressure difference.
+pub const UPWIND_BAND_PA: f64 = 2.0;
+
+/// The smooth positive part `s(x)` of [`UPWIND_BAND_PA`] and its derivative.
+fn smooth_positive(x: f64) -> (f64, f64) {
+    let d = UPWIND_BAND_PA;
+    if x >= d {
+        (x, 1.0)
+    } else if x <= -d {
+        (0.0, 0.0)
+    } else {
+        ((x + d) * (x + d) / (4.0 * d), (x + d) / (2.0 * d))
+    }
+}
 
 /// Flux through a face between pressure points `d` apart, with `h_f` its clearance and
 /// `dh_l`, `dh_r` the derivatives of `h_f` with respect to the left / right cell clearance.
@@ -115,39 +148,38 @@ fn face_flux(
     dh_r: f64,
 ) -> Face {
     let dp = pl - pr;
-    let th = (dp / UPWIND_BLEND_PA).tanh();
-    let w = 0.5 * (1.0 + th);
-    let dw = 0.5 * (1.0 - th * th) / UPWIND_BLEND_PA; // dw/d(dp)
+    let (sp, dsp) = smooth_positive(dp);
+    let (sn, dsn) = smooth_positive(-dp);
     let (kol, dkol) = oil_conductance(phil);
     let (kor, dkor) = oil_conductance(phir);
     let (kgl, dkgl) = gas_conductance(phil);
     let (kgr, dkgr) = gas_conductance(phir);
-    let ko = w * kol + (1.0 - w) * kor;
-    let kg = w * kgl + (1.0 - w) * kgr;
+    // upwinded "conductance times pressure difference" and its d/d(dp)
+    let ao = kol * sp - kor * sn;
+    let dao = kol * dsp + kor * dsn;
+    let ag = kgl * sp - kgr * sn;
+    let dag = kgl * dsp + kgr * dsn;
     let h3 = h_f * h_f * h_f;
     let co = h3 / (12.0 * fluids.oil_viscosity_pa_s * d);
     let cg = h3 / (24.0 * fluids.gas_viscosity_pa_s * fluids.rt_j_per_kg * d);
-    let dp2 = pl * pl - pr * pr;
-    let oil = co * ko * dp;
-    let gas = cg * kg * dp2;
+    let sum = pl + pr;
+    let oil = co * ao;
+    let gas = cg * ag * sum;
     let doil_dh = 3.0 * oil / h_f;
     let dgas_dh = 3.0 * gas / h_f;
-    // d/d(dp) of the blended conductances
-    let dko = (kol - kor) * dw;
-    let dkg = (kgl - kgr) * dw;
     let d_oil = [
-        co * (ko + dko * dp),
-        co * w * dkol * dp,
-        -co * (ko + dko * dp),
-        co * (1.0 - w) * dkor * dp,
+        co * dao,
+        co * dkol * sp,
+        -co * dao,
+        -co * dkor * sn,
         doil_dh * dh_l,
         doil_dh * dh_r,
     ];
     let d_gas = [
-        cg * (kg * 2.0 * pl + dkg * dp2),
-        cg * w * dkgl * dp2,
-        -cg * (kg * 2.0 * pr + dkg * dp2),
-        cg * (1.0 - w) * dkgr * dp2,
+        cg * (dag * sum + ag),
+        cg * dkgl * sp * sum,
+        cg * (-dag * sum + ag),
+        -cg * dkgr * sn * sum,
         dgas_dh * dh_l,
         dgas_dh * dh_r,
     ];

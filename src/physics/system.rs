@@ -13,7 +13,7 @@
 //! unknown region its gas-mass row.
 
 use super::assembly::Sink;
-use super::flank::{slot, smooth_floor, FlankBoundary, FlankEval, FlankFluids};
+use super::flank::{slot, smooth_floor, FlankBoundary, FlankEval, FlankFluids, PHI_SLACK};
 use super::geometry::{land_volume_m3, RingGeometry};
 use super::layout::{Layout, Region, Side};
 use super::params::{Reservoirs, RingPackParams};
@@ -312,8 +312,10 @@ impl RingPack {
         y
     }
 
-    /// Scales of the unknowns and of the residual rows for a step of `dt` seconds.
-    pub fn scales_into(&self, dt: f64, unknown: &mut [f64], residual: &mut [f64]) {
+    /// Scales of the unknowns and of the residual rows for a step of `dt` seconds near
+    /// state `y`. Pressure scales are `max(p_0, p)`, so that the tolerance is relative
+    /// for pressures above `p_0` (the residual's round-off grows with the pressure).
+    pub fn scales_into(&self, dt: f64, y: &[f64], unknown: &mut [f64], residual: &mut [f64]) {
         let l = &self.layout;
         let p0 = self.scales.pressure_pa;
         let h0 = self.scales.clearance_m;
@@ -334,10 +336,12 @@ impl RingPack {
             for side in Side::BOTH {
                 let f = g.flank(side);
                 for j in 0..f.cells() {
-                    unknown[l.cell_pressure(i, side, j)] = p0;
+                    let pc = l.cell_pressure(i, side, j);
+                    let ps = p0.max(y[pc].abs());
+                    unknown[pc] = ps;
                     unknown[l.cell_oil_fraction(i, side, j)] = 1.0;
                     residual[l.cell_oil_fraction(i, side, j)] = f.dx_m * h0;
-                    residual[l.cell_pressure(i, side, j)] = f.dx_m * h0 * p0 / rt;
+                    residual[pc] = f.dx_m * h0 * ps / rt;
                 }
             }
         }
@@ -348,8 +352,8 @@ impl RingPack {
         }
     }
 
-    /// Keep an iterate physical: oil fractions in [0, 1], pressures at least
-    /// [`MIN_PRESSURE_PA`].
+    /// Keep an iterate physical: oil fractions in `[-PHI_SLACK, 1 + PHI_SLACK]` (see
+    /// [`crate::physics::flank::PHI_SLACK`]), pressures at least [`MIN_PRESSURE_PA`].
     pub fn project(&self, y: &mut [f64]) {
         let l = &self.layout;
         for i in 0..l.n_rings {
@@ -358,7 +362,7 @@ impl RingPack {
                     let p = l.cell_pressure(i, side, j);
                     y[p] = y[p].max(MIN_PRESSURE_PA);
                     let f = l.cell_oil_fraction(i, side, j);
-                    y[f] = y[f].clamp(0.0, 1.0);
+                    y[f] = y[f].clamp(-PHI_SLACK, 1.0 + PHI_SLACK);
                 }
             }
         }
@@ -962,7 +966,7 @@ mod tests {
             sys.eval(&y, &mut r, &mut jac).unwrap();
             let mut u = vec![0.0; n];
             let mut s = vec![0.0; n];
-            pack.scales_into(dt, &mut u, &mut s);
+            pack.scales_into(dt, &y, &mut u, &mut s);
             let mut rp = vec![0.0; n];
             let mut rm = vec![0.0; n];
             let mut worst = 0.0f64;
@@ -1000,8 +1004,8 @@ mod tests {
 
     #[test]
     fn residual_of_an_unchanged_state_at_rest_is_only_the_fluxes() {
-        // With everything at one pressure, no motion and no inertia, the rows of the
-        // flank cells vanish: no flux, no storage change.
+        // With everything at one pressure and one oil fraction, no motion and no inertia,
+        // the rows of the flank cells vanish: no flux, no storage change.
         let pack = RingPack::new(hd_diesel_pack(), 8);
         let b = Boundary {
             cylinder_pressure_pa: pack.params.crankcase_pressure_pa,
@@ -1014,6 +1018,7 @@ mod tests {
             for side in Side::BOTH {
                 for j in 0..l.cells {
                     y[l.cell_pressure(i, side, j)] = pack.params.crankcase_pressure_pa;
+                    y[l.cell_oil_fraction(i, side, j)] = 0.5;
                 }
             }
         }

@@ -20,8 +20,8 @@ impl NonlinearSystem for StepSystem<'_> {
         self.pack.project(y)
     }
 
-    fn scales(&self, unknown: &mut [f64], residual: &mut [f64]) {
-        self.pack.scales_into(self.dt, unknown, residual)
+    fn scales(&self, y: &[f64], unknown: &mut [f64], residual: &mut [f64]) {
+        self.pack.scales_into(self.dt, y, unknown, residual)
     }
 }
 
