@@ -1004,9 +1004,17 @@ mod tests {
 
     #[test]
     fn residual_of_an_unchanged_state_at_rest_is_only_the_fluxes() {
-        // With everything at one pressure and one oil fraction, no motion and no inertia,
-        // the rows of the flank cells vanish: no flux, no storage change.
-        let pack = RingPack::new(hd_diesel_pack(), 8);
+        // With everything at one pressure, dry flanks and empty reservoirs, no motion and
+        // no inertia, the rows of the flank cells vanish: no flux, no storage change.
+        let mut pack = RingPack::new(hd_diesel_pack(), 8);
+        for r in pack.reservoirs.iter_mut() {
+            *r = Reservoirs {
+                tod_m: 0.0,
+                tid_m: 0.0,
+                bid_m: 0.0,
+                bod_m: 0.0,
+            };
+        }
         let b = Boundary {
             cylinder_pressure_pa: pack.params.crankcase_pressure_pa,
             piston_velocity_m_per_s: 0.0,
@@ -1018,7 +1026,7 @@ mod tests {
             for side in Side::BOTH {
                 for j in 0..l.cells {
                     y[l.cell_pressure(i, side, j)] = pack.params.crankcase_pressure_pa;
-                    y[l.cell_oil_fraction(i, side, j)] = 0.5;
+                    y[l.cell_oil_fraction(i, side, j)] = 0.0;
                 }
             }
         }
