@@ -6,8 +6,10 @@
 //! iterate is projected onto the physical set (the system's `project`), which keeps oil
 //! fractions in [0, 1] and pressures positive.
 
-use super::sparse::{LinearError, SparseLu};
+use super::bordered::{BorderedLu, BorderedWriter};
+use super::sparse::{LinearError, SlotWriter, SparseLu};
 use crate::physics::assembly::{NoJacobian, PatternRecorder, Sink};
+use std::ops::Range;
 use std::time::{Duration, Instant};
 
 /// A square nonlinear system `R(y) = 0` with its Jacobian, as the solver sees it.
@@ -28,6 +30,78 @@ pub trait NonlinearSystem {
     /// Scales of the unknowns and of the residual rows near state `y` (a scale may grow
     /// with the state's magnitude, which makes the tolerance relative there).
     fn scales(&self, y: &[f64], unknown: &mut [f64], residual: &mut [f64]);
+    /// Index ranges whose Jacobian blocks are narrow bands coupled only through the
+    /// remaining unknowns (see [`super::bordered`]); empty if there is no such structure.
+    fn band_blocks(&self) -> Vec<Range<usize>> {
+        Vec::new()
+    }
+}
+
+/// Which linear solver Newton uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinearSolverKind {
+    /// The bordered block-band solver when the system declares band blocks, else the
+    /// sparse LU.
+    #[default]
+    Auto,
+    /// faer's general sparse LU (supernodal), symbolic analysis reused.
+    SparseLu,
+}
+
+/// The linear solver in use.
+#[derive(Debug)]
+enum Linear {
+    Sparse(Box<SparseLu>),
+    Bordered(BorderedLu),
+}
+
+/// A sink writing into whichever solver is in use.
+enum LinearWriter<'a> {
+    Sparse(SlotWriter<'a>),
+    Bordered(BorderedWriter<'a>),
+}
+
+impl Sink for LinearWriter<'_> {
+    #[inline]
+    fn add(&mut self, row: usize, col: usize, value: f64) {
+        match self {
+            LinearWriter::Sparse(w) => w.add(row, col, value),
+            LinearWriter::Bordered(w) => w.add(row, col, value),
+        }
+    }
+}
+
+impl Linear {
+    fn dim(&self) -> usize {
+        match self {
+            Linear::Sparse(l) => l.dim(),
+            Linear::Bordered(l) => l.dim(),
+        }
+    }
+    fn writer(&mut self) -> LinearWriter<'_> {
+        match self {
+            Linear::Sparse(l) => LinearWriter::Sparse(l.writer()),
+            Linear::Bordered(l) => LinearWriter::Bordered(l.writer()),
+        }
+    }
+    fn scale(&mut self, row: &[f64], col: &[f64]) {
+        match self {
+            Linear::Sparse(l) => l.scale(row, col),
+            Linear::Bordered(l) => l.scale(row, col),
+        }
+    }
+    fn factorise(&mut self) -> Result<(), LinearError> {
+        match self {
+            Linear::Sparse(l) => l.factorise(),
+            Linear::Bordered(l) => l.factorise(),
+        }
+    }
+    fn solve_in_place(&mut self, b: &mut [f64]) -> Result<(), LinearError> {
+        match self {
+            Linear::Sparse(l) => l.solve_in_place(b),
+            Linear::Bordered(l) => l.solve_in_place(b),
+        }
+    }
 }
 
 /// Newton settings.
@@ -40,6 +114,8 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Smallest line-search fraction before giving up.
     pub min_step_fraction: f64,
+    /// The linear solver.
+    pub linear_solver: LinearSolverKind,
 }
 
 impl Default for NewtonSettings {
@@ -48,6 +124,7 @@ impl Default for NewtonSettings {
             tolerance: 1e-10,
             max_iterations: 12,
             min_step_fraction: 1e-4,
+            linear_solver: LinearSolverKind::Auto,
         }
     }
 }
@@ -109,7 +186,7 @@ pub struct Newton {
     pub settings: NewtonSettings,
     /// Counters.
     pub stats: NewtonStats,
-    lu: Option<SparseLu>,
+    lu: Option<Linear>,
     r: Vec<f64>,
     r_trial: Vec<f64>,
     dy: Vec<f64>,
@@ -155,9 +232,13 @@ impl Newton {
         }
     }
 
-    /// The sparse matrix (after the first solve).
-    pub fn matrix(&self) -> Option<&SparseLu> {
-        self.lu.as_ref()
+    /// Which linear solver is in use (after the first solve): `"bordered-band"` or
+    /// `"sparse-lu"`.
+    pub fn linear_solver_name(&self) -> Option<&'static str> {
+        self.lu.as_ref().map(|l| match l {
+            Linear::Sparse(_) => "sparse-lu",
+            Linear::Bordered(_) => "bordered-band",
+        })
     }
 
     fn ensure<P: NonlinearSystem>(&mut self, sys: &mut P, y: &[f64]) -> Result<(), NewtonError> {
@@ -174,7 +255,17 @@ impl Newton {
         let mut rec = PatternRecorder::default();
         sys.eval(y, &mut self.r, &mut rec)
             .map_err(|e| NewtonError::Eval(e.to_string()))?;
-        self.lu = Some(SparseLu::new(n, &rec.entries)?);
+        let bands = sys.band_blocks();
+        let bordered = match self.settings.linear_solver {
+            LinearSolverKind::Auto if !bands.is_empty() => {
+                BorderedLu::new(n, &bands, &rec.entries).ok()
+            }
+            _ => None,
+        };
+        self.lu = Some(match bordered {
+            Some(b) => Linear::Bordered(b),
+            None => Linear::Sparse(Box::new(SparseLu::new(n, &rec.entries)?)),
+        });
         Ok(())
     }
 

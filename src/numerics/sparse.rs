@@ -88,11 +88,9 @@ impl SparseLu {
             .collect();
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
         let params = LuSymbolicParams {
-            supernodal_flop_ratio_threshold: match std::env::var("RINGPACK_LU").as_deref() {
-                Ok("supernodal") => SupernodalThreshold::FORCE_SUPERNODAL,
-                Ok("auto") => SupernodalThreshold::AUTO,
-                _ => SupernodalThreshold::FORCE_SIMPLICIAL,
-            },
+            // measured on the HD baseline at 40 cells: supernodal 0.27 ms per numeric LU,
+            // simplicial (faer's automatic choice here) 0.48 ms
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
         let symbolic = factorize_symbolic_lu(sym, params)

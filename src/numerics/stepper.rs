@@ -97,7 +97,7 @@ impl Stepper {
         input_at: impl Fn(f64) -> P::Input,
         mut on_step: impl FnMut(&mut P, f64, f64, &[f64]),
     ) -> Result<(), StepError> {
-        if !(t1 > t0) {
+        if t1.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
             return Err(StepError::BadInterval { t0, t1 });
         }
         let c = self.control;

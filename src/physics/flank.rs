@@ -223,6 +223,7 @@ pub struct FlankBoundary {
 
 impl FlankEval {
     /// Evaluate clearances and fluxes. `p` and `phi` are read through `cell(j) -> (p, phi)`.
+    #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &mut self,
         geom: &FlankGeometry,

@@ -43,6 +43,7 @@ pub struct FlankGeometry {
 }
 
 impl FlankGeometry {
+    #[allow(clippy::too_many_arguments)]
     fn new(
         side: Side,
         x_id: f64,

@@ -165,7 +165,7 @@ impl Layout {
 
     /// Name of unknown region `k`: `groove_1`, `land_2`, `groove_2`, ...
     pub fn region_name(&self, k: usize) -> String {
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             format!("groove_{}", k / 2 + 1)
         } else {
             format!("land_{}", k / 2 + 2)
@@ -192,7 +192,7 @@ impl Layout {
             _ => {
                 let c = (local - RING_HEAD) / 2;
                 let side = if c < self.cells { "upper" } else { "lower" };
-                let what = if (local - RING_HEAD) % 2 == 0 {
+                let what = if (local - RING_HEAD).is_multiple_of(2) {
                     "pressure"
                 } else {
                     "oil fraction"

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)] // index loops mirror the equations in these numerical kernels
 //! Physics: the elements of the ring-pack model and their residuals. No solver, no I/O.
 //!
 //! - [`params`]: the physical parameters as configured.

@@ -178,7 +178,7 @@ impl RingPack {
         let mut temp = Vec::new();
         for k in 0..layout.n_regions() {
             let i = k / 2;
-            if k % 2 == 0 {
+            if k.is_multiple_of(2) {
                 vol.push(rings[i].groove_back_volume_m3);
                 temp.push(rings[i].groove_temperature_k);
             } else {
@@ -350,6 +350,20 @@ impl RingPack {
             residual[l.region(k)] =
                 p0 * self.region_volume_m3[k] / self.rt(self.region_temperature_k[k]);
         }
+    }
+
+    /// The index range of every flank's control volumes: each is a band of half-width 3
+    /// in the Jacobian (a cell couples to its two neighbours), and flanks couple only
+    /// through ring and region unknowns.
+    pub fn flank_blocks(&self) -> Vec<std::ops::Range<usize>> {
+        let l = &self.layout;
+        let mut v = Vec::new();
+        for i in 0..l.n_rings {
+            for side in Side::BOTH {
+                v.push(l.cell_pressure(i, side, 0)..l.cell_oil_fraction(i, side, l.cells - 1) + 1);
+            }
+        }
+        v
     }
 
     /// Keep an iterate physical: oil fractions in `[-PHI_SLACK, 1 + PHI_SLACK]` (see
@@ -662,7 +676,7 @@ impl<'a> StepSystem<'a> {
             let p = y[row];
             let rt = pack.rt(pack.region_temperature_k[k]);
             let i = k / 2;
-            if k % 2 == 0 {
+            if k.is_multiple_of(2) {
                 // groove back of ring i: gas volume shrinks with its oil
                 let oil_col = l.groove_oil(i);
                 let (vg, dvg) = pack.groove_gas_volume(i, y[oil_col]);
@@ -865,7 +879,7 @@ impl<'a> StepSystem<'a> {
         }
         for k in 0..l.n_regions() {
             let p = y[l.region(k)];
-            let vol = if k % 2 == 0 {
+            let vol = if k.is_multiple_of(2) {
                 pack.groove_gas_volume(k / 2, y[l.groove_oil(k / 2)]).0
             } else {
                 pack.region_volume_m3[k]
@@ -1041,5 +1055,55 @@ mod tests {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod solver_check {
+    use super::*;
+    use crate::numerics::bordered::BorderedLu;
+    use crate::physics::assembly::{DenseSink, PatternRecorder};
+    use crate::physics::fixtures::hd_diesel_pack;
+
+    #[test]
+    fn bordered_solver_solves_the_model_jacobian() {
+        let pack = RingPack::new(hd_diesel_pack(), 12);
+        let n = pack.len();
+        let bc = Boundary {
+            cylinder_pressure_pa: 5e6,
+            piston_velocity_m_per_s: 3.0,
+            piston_acceleration_m_per_s2: -1000.0,
+        };
+        let y0 = pack.initial_state(&bc);
+        let mut sys = StepSystem::new(&pack, &y0, 2e-5, bc);
+        let mut r = vec![0.0; n];
+        let mut rec = PatternRecorder::default();
+        sys.eval(&y0, &mut r, &mut rec).unwrap();
+        let mut lu = BorderedLu::new(n, &pack.flank_blocks(), &rec.entries).unwrap();
+        let mut dense = DenseSink::new(n);
+        sys.eval(&y0, &mut r, &mut dense).unwrap();
+        {
+            let mut w = lu.writer();
+            sys.eval(&y0, &mut r, &mut w).unwrap();
+        }
+        let mut u = vec![0.0; n];
+        let mut s = vec![0.0; n];
+        pack.scales_into(2e-5, &y0, &mut u, &mut s);
+        lu.scale(&s, &u);
+        lu.factorise().unwrap();
+        let mut x: Vec<f64> = (0..n).map(|k| -r[k] / s[k]).collect();
+        let b = x.clone();
+        lu.solve_in_place(&mut x).unwrap();
+
+        // residual of the scaled system
+        let mut worst = 0.0f64;
+        for row in 0..n {
+            let mut acc = 0.0;
+            for col in 0..n {
+                acc += dense.get(row, col) * u[col] / s[row] * x[col];
+            }
+            worst = worst.max((acc - b[row]).abs() / (1.0 + b[row].abs()));
+        }
+        assert!(worst < 1e-8, "worst scaled residual {worst:e}");
     }
 }

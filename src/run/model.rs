@@ -23,6 +23,10 @@ impl NonlinearSystem for StepSystem<'_> {
     fn scales(&self, y: &[f64], unknown: &mut [f64], residual: &mut [f64]) {
         self.pack.scales_into(self.dt, y, unknown, residual)
     }
+
+    fn band_blocks(&self) -> Vec<std::ops::Range<usize>> {
+        self.pack.flank_blocks()
+    }
 }
 
 impl StepProblem for StepSystem<'_> {

@@ -84,8 +84,8 @@ impl Totals {
 
     fn add(&mut self, obs: &Observation, dt: f64) {
         for (acc, r) in self.reservoir_oil_kg.iter_mut().zip(&obs.rings) {
-            for k in 0..4 {
-                acc[k] += dt * r.reservoir_oil_flow_kg_per_s[k];
+            for (a, f) in acc.iter_mut().zip(&r.reservoir_oil_flow_kg_per_s) {
+                *a += dt * f;
             }
         }
         self.blowby_kg += dt * obs.blowby_kg_per_s;
@@ -215,7 +215,7 @@ impl Simulation {
                 steps: 0,
             });
         };
-        if !(sample.time_s > prev.time_s) {
+        if sample.time_s.partial_cmp(&prev.time_s) != Some(std::cmp::Ordering::Greater) {
             return Err(SimError::NotIncreasing {
                 time_s: sample.time_s,
                 previous_s: prev.time_s,
