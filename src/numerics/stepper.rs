@@ -71,7 +71,11 @@ pub struct Stepper {
     pub dt_next: f64,
     /// Counters.
     pub stats: StepStats,
+    /// Use a linear extrapolation of the last two states as Newton's first guess.
+    pub extrapolate: bool,
     y_new: Vec<f64>,
+    y_prev: Vec<f64>,
+    dt_prev: f64,
 }
 
 impl Stepper {
@@ -82,7 +86,10 @@ impl Stepper {
             control,
             dt_next: control.max_dt,
             stats: StepStats::default(),
+            extrapolate: true,
             y_new: Vec::new(),
+            y_prev: Vec::new(),
+            dt_prev: 0.0,
         }
     }
 
@@ -116,9 +123,19 @@ impl Stepper {
                 sys.begin_step(y, dt_actual, &input_at(t_end));
                 self.y_new.clear();
                 self.y_new.extend_from_slice(y);
+                if self.extrapolate && self.dt_prev > 0.0 && self.y_prev.len() == y.len() {
+                    // first guess on the line through the last two states
+                    let w = (dt_actual / self.dt_prev).min(2.0);
+                    for ((n, &c), &p) in self.y_new.iter_mut().zip(y.iter()).zip(&self.y_prev) {
+                        *n = c + w * (c - p);
+                    }
+                }
                 match self.newton.solve(sys, &mut self.y_new) {
                     Ok(iterations) => {
                         self.stats.accepted += 1;
+                        self.y_prev.clear();
+                        self.y_prev.extend_from_slice(y);
+                        self.dt_prev = dt_actual;
                         y.copy_from_slice(&self.y_new);
                         on_step(sys, t_end, dt_actual, y);
                         t = t_end;
@@ -133,6 +150,8 @@ impl Stepper {
                     }
                     Err(e) => {
                         self.stats.rejected += 1;
+                        // a failed step is no basis for extrapolation
+                        self.dt_prev = 0.0;
                         if dt_actual <= c.min_dt * 1.000001 {
                             return Err(StepError::MinimumStep {
                                 t,
