@@ -193,7 +193,8 @@ impl Simulation {
         Some(sys.observe(&self.state))
     }
 
-    /// Advance the model to `sample`. The first sample initialises the state.
+    /// Advance the model to `sample`. The first sample initialises the state. On an error
+    /// the simulation is left exactly as it was before the call.
     pub fn advance_to(&mut self, sample: InputSample) -> Result<Advance, SimError> {
         let w = sample.engine_speed_rad_per_s;
         if !(w.is_finite() && w > 0.0) {
@@ -221,6 +222,8 @@ impl Simulation {
                 previous_s: prev.time_s,
             });
         }
+        // on failure everything is put back as it was, so the next sample starts clean
+        let saved = (self.totals.clone(), self.cycle_totals.clone(), self.cycle_index);
         let cycle = Self::cycle_of(sample.crank_angle_rad);
         if cycle != self.cycle_index {
             self.cycle_totals = Totals::new(self.pack.layout.n_rings);
@@ -228,7 +231,7 @@ impl Simulation {
         }
         let before = self.stepper.stats.accepted;
         let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, prev.boundary());
-        let mut state = std::mem::take(&mut self.state);
+        let mut state = self.state.clone();
         let mut last_obs = None;
         let totals = &mut self.totals;
         let cycle_totals = &mut self.cycle_totals;
@@ -245,8 +248,11 @@ impl Simulation {
                 last_obs = Some(obs);
             },
         );
+        if let Err(e) = result {
+            (self.totals, self.cycle_totals, self.cycle_index) = saved;
+            return Err(e.into());
+        }
         self.state = state;
-        result?;
         self.last = Some(sample);
         let observation = match last_obs {
             Some(o) => o,
