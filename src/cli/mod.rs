@@ -1,1 +1,146 @@
-//! placeholder
+//! The `ringpack` command line: `simulate` (an offline run writing time series, flank
+//! profiles and a summary) and `bench` (seconds per cycle and the cost split of a step).
+//!
+//! Every failure (configuration, trace, solver, output) is a [`CliError`]; the binary
+//! prints it and exits with code 2 ([`EXIT_FAILURE`]). Usage errors exit with code 2 too
+//! (clap's convention).
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::io::config::{Config, ConfigError};
+use crate::io::output::OutputError;
+use crate::io::trace::{load_engine_cycle, TraceError};
+use crate::physics::engine::EngineCycle;
+use crate::run::simulation::SimError;
+
+pub mod bench;
+pub mod simulate;
+
+/// Exit code of every failure.
+pub const EXIT_FAILURE: u8 = 2;
+
+/// Configuration used when `--config` is not given.
+pub const DEFAULT_CONFIG: &str = "config/hd_diesel_baseline.yaml";
+
+/// Allowed `--cells` values (the range `solver.cells_per_flank` allows).
+pub const CELLS_RANGE: std::ops::RangeInclusive<usize> = 4..=400;
+
+/// Coupled piston ring-pack model (Ke Jia, MIT 2009): offline runs and benchmarks.
+#[derive(Debug, Parser)]
+#[command(name = "ringpack", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the model over whole engine cycles and write timeseries.csv, profiles.csv and
+    /// summary.json into the output directory.
+    Simulate(simulate::SimulateArgs),
+    /// Time whole cycles after warm-up and print the cost split of one step.
+    Bench(bench::BenchArgs),
+}
+
+/// Options shared by the subcommands: which model to run.
+#[derive(Debug, Clone, Args)]
+pub struct ModelArgs {
+    /// Configuration file (YAML in the ROS 2 parameter-file shape).
+    #[arg(long, value_name = "FILE", default_value = DEFAULT_CONFIG)]
+    pub config: PathBuf,
+    /// Control volumes per flank (overrides `solver.cells_per_flank`; 4 to 400).
+    #[arg(long, value_name = "N")]
+    pub cells: Option<usize>,
+}
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The configuration could not be loaded.
+    #[error("{0}")]
+    Config(#[from] ConfigError),
+    /// The engine-cycle inputs could not be built.
+    #[error("{0}")]
+    Trace(#[from] TraceError),
+    /// The solver failed.
+    #[error("simulation failed at crank angle {crank_angle_deg:.3} deg: {source}")]
+    Simulation {
+        /// Crank angle of the sample that could not be reached, deg.
+        crank_angle_deg: f64,
+        /// What failed.
+        source: SimError,
+    },
+    /// An output file could not be written.
+    #[error("{0}")]
+    Output(#[from] OutputError),
+    /// The output directory could not be created.
+    #[error("{}: cannot create the output directory: {source}", path.display())]
+    OutputDir {
+        /// The directory.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// A command-line value is out of range.
+    #[error("{0}")]
+    Usage(String),
+}
+
+/// A loaded model: the configuration (with overrides applied) and its engine cycle.
+#[derive(Debug)]
+pub struct Model {
+    /// The configuration.
+    pub config: Config,
+    /// The engine-cycle inputs.
+    pub cycle: EngineCycle,
+}
+
+impl ModelArgs {
+    /// Load the configuration and build the engine cycle.
+    pub fn load(&self) -> Result<Model, CliError> {
+        load_model(&self.config, self.cells)
+    }
+}
+
+/// Load `config`, override the cells per flank with `cells`, build the engine cycle.
+pub fn load_model(config: &Path, cells: Option<usize>) -> Result<Model, CliError> {
+    let mut config = Config::load(config)?;
+    if let Some(n) = cells {
+        if !CELLS_RANGE.contains(&n) {
+            return Err(CliError::Usage(format!(
+                "--cells {n}: must be between {} and {}",
+                CELLS_RANGE.start(),
+                CELLS_RANGE.end()
+            )));
+        }
+        config.solver.cells_per_flank = n;
+    }
+    let cycle = load_engine_cycle(&config.engine_cycle, &config.base_dir)?;
+    Ok(Model { config, cycle })
+}
+
+/// Input samples per cycle at `interval_deg`.
+pub fn samples_per_cycle(interval_deg: f64) -> u64 {
+    (720.0 / interval_deg).round().max(1.0) as u64
+}
+
+/// Run the command line with the process arguments; the exit code to return.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Bench(args) => bench::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ringpack: error: {e}");
+            ExitCode::from(EXIT_FAILURE)
+        }
+    }
+}

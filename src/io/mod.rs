@@ -1,4 +1,5 @@
 //! I/O: configuration files, input traces, CSV and JSON outputs.
 
 pub mod config;
+pub mod output;
 pub mod trace;

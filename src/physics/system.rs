@@ -160,6 +160,22 @@ pub struct Observation {
     pub oil_boundary_inflow_kg_per_s: f64,
 }
 
+/// The state of one flank clearance, cell by cell (ID to OD), for output.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FlankProfile {
+    /// Radial position of each cell centre from the ring's mid-width (the ID is at
+    /// `-b/2`), m, ID to OD.
+    pub x_m: Vec<f64>,
+    /// Floored clearance at each cell centre (the one the flow model uses), m.
+    pub clearance_m: Vec<f64>,
+    /// Oil fraction of each cell, dimensionless, [0, 1].
+    pub oil_fraction: Vec<f64>,
+    /// Oil film thickness `phi h` of each cell, m.
+    pub oil_film_m: Vec<f64>,
+    /// Mixture pressure of each cell, Pa.
+    pub pressure_pa: Vec<f64>,
+}
+
 impl RingPack {
     /// Build the pack with `cells` control volumes per flank.
     pub fn new(params: RingPackParams, cells: usize) -> Self {
@@ -310,6 +326,33 @@ impl RingPack {
             }
         }
         y
+    }
+
+    /// The cell-by-cell profile of flank `side` of ring `ring` in state `y`: positions,
+    /// floored clearances (as in the flow model), oil fractions, oil films and pressures.
+    pub fn flank_profile(&self, y: &[f64], ring: usize, side: Side) -> FlankProfile {
+        let l = &self.layout;
+        let g = &self.rings[ring];
+        let f = g.flank(side);
+        let (z, a) = (y[l.lift(ring)], y[l.twist(ring)]);
+        let hmin = self.params.contact.min_clearance_m;
+        let n = f.cells();
+        let mut out = FlankProfile {
+            x_m: f.x_m.clone(),
+            clearance_m: Vec::with_capacity(n),
+            oil_fraction: Vec::with_capacity(n),
+            oil_film_m: Vec::with_capacity(n),
+            pressure_pa: Vec::with_capacity(n),
+        };
+        for j in 0..n {
+            let h = smooth_floor(f.clearance(j, z, a), hmin).0;
+            let phi = y[l.cell_oil_fraction(ring, side, j)];
+            out.clearance_m.push(h);
+            out.oil_fraction.push(phi);
+            out.oil_film_m.push(phi * h);
+            out.pressure_pa.push(y[l.cell_pressure(ring, side, j)]);
+        }
+        out
     }
 
     /// Scales of the unknowns and of the residual rows for a step of `dt` seconds.

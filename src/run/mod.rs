@@ -4,3 +4,4 @@ pub mod model;
 pub mod offline;
 pub mod params;
 pub mod simulation;
+pub mod summary;

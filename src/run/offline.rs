@@ -39,3 +39,21 @@ pub fn run_cycles(
     }
     Ok(())
 }
+
+/// Feed the samples with indices in `range` (k = 0 at the cycle's start angle) to `sim`,
+/// calling `on_sample(k, sample, advance, sim)` after each. Lets a caller continue a run
+/// cycle by cycle (e.g. a warm-up cycle, then timed cycles).
+pub fn run_samples(
+    sim: &mut Simulation,
+    cycle: &EngineCycle,
+    interval_deg: f64,
+    range: std::ops::Range<u64>,
+    mut on_sample: impl FnMut(u64, &InputSample, &Advance, &Simulation),
+) -> Result<(), SimError> {
+    for k in range {
+        let s = input_sample(cycle, interval_deg, k);
+        let adv = sim.advance_to(s)?;
+        on_sample(k, &s, &adv, sim);
+    }
+    Ok(())
+}

@@ -1,0 +1,175 @@
+//! `ringpack bench`: time whole cycles after warm-up and split the cost of one step into
+//! assembly (residual and Jacobian evaluation), numeric LU factorisation, triangular
+//! solves and the rest (step control, line search, observation and totals, interpolation
+//! of the inputs), from the solver's counters.
+
+use std::time::{Duration, Instant};
+
+use clap::Args;
+
+use super::{samples_per_cycle, CliError, Model, ModelArgs};
+use crate::numerics::newton::NewtonStats;
+use crate::numerics::stepper::StepStats;
+use crate::run::offline::run_samples;
+use crate::run::simulation::Simulation;
+
+/// Options of `ringpack bench`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Timed cycles (after the warm-up).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub cycles: u32,
+    /// Warm-up cycles (not timed: the start-up transient is not periodic).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub warmup: u32,
+}
+
+/// What the timed cycles cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchReport {
+    /// Cells per flank.
+    pub cells_per_flank: usize,
+    /// Timed cycles.
+    pub cycles: u32,
+    /// Wall time of the timed cycles, s.
+    pub wall_s: f64,
+    /// Step counters over the timed cycles.
+    pub steps: StepStats,
+    /// Newton counters and timings over the timed cycles.
+    pub newton: NewtonStats,
+}
+
+fn newton_delta(a: &NewtonStats, b: &NewtonStats) -> NewtonStats {
+    NewtonStats {
+        solves: a.solves - b.solves,
+        iterations: a.iterations - b.iterations,
+        evaluations: a.evaluations - b.evaluations,
+        factorisations: a.factorisations - b.factorisations,
+        backtracks: a.backtracks - b.backtracks,
+        assembly: a.assembly.saturating_sub(b.assembly),
+        factorisation: a.factorisation.saturating_sub(b.factorisation),
+        solve: a.solve.saturating_sub(b.solve),
+    }
+}
+
+/// Run `warmup` untimed and then `cycles` timed cycles of `model`.
+pub fn bench(model: &Model, warmup: u32, cycles: u32) -> Result<BenchReport, CliError> {
+    let interval = model.config.output.input_interval_deg;
+    let per_cycle = samples_per_cycle(interval);
+    let mut sim = Simulation::new(model.config.ring_pack.clone(), &model.config.solver);
+    let fail = |sim: &Simulation, source| CliError::Simulation {
+        crank_angle_deg: sim
+            .last_sample()
+            .map_or(0.0, |s| s.crank_angle_rad.to_degrees() + interval),
+        source,
+    };
+    let warm_end = per_cycle * warmup as u64 + 1;
+    if let Err(e) = run_samples(
+        &mut sim,
+        &model.cycle,
+        interval,
+        0..warm_end,
+        |_, _, _, _| {},
+    ) {
+        return Err(fail(&sim, e));
+    }
+    let steps0 = sim.stepper.stats;
+    let newton0 = sim.stepper.newton.stats;
+    let t = Instant::now();
+    let end = warm_end + per_cycle * cycles as u64;
+    if let Err(e) = run_samples(
+        &mut sim,
+        &model.cycle,
+        interval,
+        warm_end..end,
+        |_, _, _, _| {},
+    ) {
+        return Err(fail(&sim, e));
+    }
+    let wall_s = t.elapsed().as_secs_f64();
+    Ok(BenchReport {
+        cells_per_flank: sim.pack.layout.cells,
+        cycles,
+        wall_s,
+        steps: StepStats {
+            accepted: sim.stepper.stats.accepted - steps0.accepted,
+            rejected: sim.stepper.stats.rejected - steps0.rejected,
+        },
+        newton: newton_delta(&sim.stepper.newton.stats, &newton0),
+    })
+}
+
+impl BenchReport {
+    /// The report as printed by `ringpack bench`.
+    pub fn render(&self) -> String {
+        let cycles = self.cycles.max(1) as f64;
+        let steps = self.steps.accepted.max(1) as f64;
+        let n = &self.newton;
+        let per_step = |d: Duration| d.as_secs_f64() / steps;
+        let step = self.wall_s / steps;
+        let asm = per_step(n.assembly);
+        let lu = per_step(n.factorisation);
+        let sol = per_step(n.solve);
+        let other = step - asm - lu - sol;
+        let pct = |x: f64| 100.0 * x / step;
+        let us = |x: f64| x * 1e6;
+        let mut s = String::new();
+        s += &format!("seconds per cycle          {:.3}\n", self.wall_s / cycles);
+        s += &format!(
+            "steps per cycle            {:.0} ({:.0} rejected)\n",
+            self.steps.accepted as f64 / cycles,
+            self.steps.rejected as f64 / cycles
+        );
+        s += &format!(
+            "per step                   {:.2} Newton iterations, {:.2} evaluations, {:.2} LU factorisations, {:.3} backtracks\n",
+            n.iterations as f64 / steps,
+            n.evaluations as f64 / steps,
+            n.factorisations as f64 / steps,
+            n.backtracks as f64 / steps
+        );
+        s += &format!("cost of one step           {:8.1} us\n", us(step));
+        s += &format!(
+            "  assembly                 {:8.1} us ({:4.1} %)\n",
+            us(asm),
+            pct(asm)
+        );
+        s += &format!(
+            "  LU factorisation         {:8.1} us ({:4.1} %)\n",
+            us(lu),
+            pct(lu)
+        );
+        s += &format!(
+            "  triangular solve         {:8.1} us ({:4.1} %)\n",
+            us(sol),
+            pct(sol)
+        );
+        s += &format!(
+            "  other                    {:8.1} us ({:4.1} %)\n",
+            us(other),
+            pct(other)
+        );
+        s
+    }
+}
+
+/// Run `ringpack bench`.
+pub fn run(args: &BenchArgs) -> Result<(), CliError> {
+    if args.cycles == 0 {
+        return Err(CliError::Usage("--cycles must be at least 1".into()));
+    }
+    let model = args.model.load()?;
+    println!(
+        "ringpack bench: {} at {} rpm, {} cells per flank, {} warm-up + {} timed cycle(s)",
+        args.model.config.display(),
+        model.cycle.speed_rpm(),
+        model.config.solver.cells_per_flank,
+        args.warmup,
+        args.cycles
+    );
+    let report = bench(&model, args.warmup, args.cycles)?;
+    print!("{}", report.render());
+    Ok(())
+}

@@ -1,0 +1,410 @@
+//! Statistics of one engine cycle, accumulated sample by sample, and the run summary
+//! written to `summary.json`.
+//!
+//! [`CycleStats`] is fed every input sample of a cycle (both end points included) and
+//! keeps the ranges the summary reports: mid-flank clearances, lift and twist per ring,
+//! pressure per region (cylinder first). Flow integrals over the cycle (blowby, reverse
+//! flow, reservoir oil) are differences of the simulation's run totals between the
+//! cycle's first and last sample, so they include every internal step of the cycle and
+//! nothing outside it. Both `ringpack simulate` and the ROS node can use it.
+
+use serde::Serialize;
+
+use super::simulation::{InputSample, Simulation, Totals};
+use crate::physics::system::Observation;
+
+/// Specific gas constant of air used for the normal-condition blowby volume, J/(kg K)
+/// (dry air, 287.05 J/(kg K), as in ISO 2533).
+pub const NORMAL_GAS_CONSTANT_J_PER_KG_K: f64 = 287.05;
+/// Normal pressure for the blowby volume, Pa (1 atm).
+pub const NORMAL_PRESSURE_PA: f64 = 101_325.0;
+/// Normal temperature for the blowby volume, K (0 °C).
+pub const NORMAL_TEMPERATURE_K: f64 = 273.15;
+
+/// Density of the blowby gas at 0 °C and 1 atm, kg/m^3:
+/// `101325 / (287.05 * 273.15)` = 1.2923 kg/m^3.
+pub fn normal_gas_density_kg_per_m3() -> f64 {
+    NORMAL_PRESSURE_PA / (NORMAL_GAS_CONSTANT_J_PER_KG_K * NORMAL_TEMPERATURE_K)
+}
+
+/// A gas mass flow in kg/s as a volume flow in L/min at 0 °C and 1 atm.
+pub fn kg_per_s_to_normal_l_per_min(mass_flow_kg_per_s: f64) -> f64 {
+    mass_flow_kg_per_s / normal_gas_density_kg_per_m3() * 1000.0 * 60.0
+}
+
+/// The crank angle within its cycle, deg, in [0, 720). Angles within 1e-9 deg below a
+/// multiple of 720 count as the start of the next cycle (round-off of sampled angles).
+pub fn cycle_angle_deg(crank_angle_rad: f64) -> f64 {
+    let c = crank_angle_rad.to_degrees().rem_euclid(720.0);
+    if 720.0 - c < 1e-9 {
+        0.0
+    } else {
+        c
+    }
+}
+
+/// The cycle a crank angle falls in (0 for [0, 720) deg), with the round-off rule of
+/// [`cycle_angle_deg`].
+pub fn cycle_index(crank_angle_rad: f64) -> i64 {
+    ((crank_angle_rad.to_degrees() + 1e-9) / 720.0).floor() as i64
+}
+
+/// `now - start`, field by field: the flow integrals between two snapshots.
+pub fn totals_since(now: &Totals, start: &Totals) -> Totals {
+    Totals {
+        reservoir_oil_kg: now
+            .reservoir_oil_kg
+            .iter()
+            .zip(&start.reservoir_oil_kg)
+            .map(|(a, b)| std::array::from_fn(|k| a[k] - b[k]))
+            .collect(),
+        blowby_kg: now.blowby_kg - start.blowby_kg,
+        reverse_flow_kg: now.reverse_flow_kg - start.reverse_flow_kg,
+        cylinder_outflow_kg: now.cylinder_outflow_kg - start.cylinder_outflow_kg,
+        oil_boundary_inflow_kg: now.oil_boundary_inflow_kg - start.oil_boundary_inflow_kg,
+    }
+}
+
+/// Smallest and largest value seen, and the cycle angle of the largest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Range {
+    min: f64,
+    max: f64,
+    max_at_deg: f64,
+}
+
+impl Range {
+    fn new() -> Self {
+        Self {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            max_at_deg: 0.0,
+        }
+    }
+
+    fn add(&mut self, v: f64, at_deg: f64) {
+        self.min = self.min.min(v);
+        if v > self.max {
+            self.max = v;
+            self.max_at_deg = at_deg;
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct RingRanges {
+    lift: Range,
+    twist: Range,
+    upper_mid: Range,
+    lower_mid: Range,
+}
+
+/// Statistics of one cycle, fed sample by sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleStats {
+    ring_names: Vec<String>,
+    region_names: Vec<String>,
+    start_totals: Totals,
+    start_time_s: f64,
+    end_time_s: f64,
+    start_accepted: u64,
+    start_rejected: u64,
+    start_iterations: u64,
+    samples: u64,
+    rings: Vec<RingRanges>,
+    regions: Vec<Range>,
+}
+
+/// Oil that entered the flank clearances at each reservoir of a ring, kg.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReservoirOil {
+    /// Top OD (from the land above into the upper flank), kg.
+    pub tod: f64,
+    /// Top ID (from the groove back into the upper flank), kg.
+    pub tid: f64,
+    /// Bottom ID (from the groove back into the lower flank), kg.
+    pub bid: f64,
+    /// Bottom OD (from the land below into the lower flank), kg.
+    pub bod: f64,
+}
+
+/// One ring over a cycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RingSummary {
+    /// Ring name from the configuration.
+    pub name: String,
+    /// Smallest raw lower-flank clearance at mid-flank, m.
+    pub lower_clearance_min_m: f64,
+    /// Largest raw lower-flank clearance at mid-flank, m.
+    pub lower_clearance_max_m: f64,
+    /// Smallest raw upper-flank clearance at mid-flank, m.
+    pub upper_clearance_min_m: f64,
+    /// Largest raw upper-flank clearance at mid-flank, m.
+    pub upper_clearance_max_m: f64,
+    /// Smallest lift, m.
+    pub lift_min_m: f64,
+    /// Largest lift, m.
+    pub lift_max_m: f64,
+    /// Smallest twist, rad.
+    pub twist_min_rad: f64,
+    /// Largest twist, rad.
+    pub twist_max_rad: f64,
+    /// Oil into the flanks at each reservoir over the cycle (negative: out of the flanks), kg.
+    pub oil_flow_accumulated_kg: ReservoirOil,
+}
+
+/// One gas region over a cycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegionSummary {
+    /// `cylinder`, `groove_1`, `land_2`, ...
+    pub name: String,
+    /// Smallest pressure, Pa.
+    pub pressure_min_pa: f64,
+    /// Largest pressure, Pa.
+    pub pressure_max_pa: f64,
+    /// Cycle angle of the largest pressure (first sample reaching it), deg, [0, 720).
+    pub pressure_max_crank_angle_deg: f64,
+}
+
+/// What one cycle did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleSummary {
+    /// Samples seen (both end points included).
+    pub samples: u64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Accepted internal steps.
+    pub steps: u64,
+    /// Rejected internal steps.
+    pub rejected_steps: u64,
+    /// Newton iterations (of accepted and rejected steps).
+    pub newton_iterations: u64,
+    /// Gas into the crankcase, kg.
+    pub blowby_kg: f64,
+    /// Mean blowby mass flow, kg/s.
+    pub blowby_mean_kg_per_s: f64,
+    /// Mean blowby as a volume flow at 0 °C and 1 atm, L/min.
+    pub blowby_l_per_min: f64,
+    /// Gas back into the cylinder (reverse part of the flow only), kg.
+    pub reverse_flow_kg: f64,
+    /// Per ring, pack order.
+    pub rings: Vec<RingSummary>,
+    /// The cylinder, then every unknown region top to bottom.
+    pub regions: Vec<RegionSummary>,
+}
+
+impl CycleStats {
+    /// Start a cycle at the simulation's current sample `sample` with observation `obs`
+    /// (which is counted as the cycle's first sample).
+    pub fn start(sim: &Simulation, sample: &InputSample, obs: &Observation) -> Self {
+        let layout = &sim.pack.layout;
+        let mut region_names = vec!["cylinder".to_string()];
+        region_names.extend((0..layout.n_regions()).map(|k| layout.region_name(k)));
+        let ring_range = RingRanges {
+            lift: Range::new(),
+            twist: Range::new(),
+            upper_mid: Range::new(),
+            lower_mid: Range::new(),
+        };
+        let mut stats = Self {
+            ring_names: sim.pack.params.ring_names.clone(),
+            start_totals: sim.totals.clone(),
+            start_time_s: sample.time_s,
+            end_time_s: sample.time_s,
+            start_accepted: sim.stepper.stats.accepted,
+            start_rejected: sim.stepper.stats.rejected,
+            start_iterations: sim.stepper.newton.stats.iterations,
+            samples: 0,
+            rings: vec![ring_range; layout.n_rings],
+            regions: vec![Range::new(); region_names.len()],
+            region_names,
+        };
+        stats.add(sample, obs);
+        stats
+    }
+
+    /// Count the observation `obs` at `sample`.
+    pub fn add(&mut self, sample: &InputSample, obs: &Observation) {
+        let at = cycle_angle_deg(sample.crank_angle_rad);
+        self.samples += 1;
+        self.end_time_s = sample.time_s;
+        for (acc, r) in self.rings.iter_mut().zip(&obs.rings) {
+            acc.lift.add(r.lift_m, at);
+            acc.twist.add(r.twist_rad, at);
+            acc.upper_mid.add(r.mid_clearance_m[0], at);
+            acc.lower_mid.add(r.mid_clearance_m[1], at);
+        }
+        let pressures = std::iter::once(sample.cylinder_pressure_pa)
+            .chain(obs.region_pressure_pa.iter().copied());
+        for (acc, p) in self.regions.iter_mut().zip(pressures) {
+            acc.add(p, at);
+        }
+    }
+
+    /// Flow integrals from the cycle's first sample to the simulation's current state.
+    pub fn accumulated(&self, sim: &Simulation) -> Totals {
+        totals_since(&sim.totals, &self.start_totals)
+    }
+
+    /// The summary of the samples seen so far; `sim` must be at the last of them.
+    pub fn finish(&self, sim: &Simulation) -> CycleSummary {
+        let acc = self.accumulated(sim);
+        let duration_s = self.end_time_s - self.start_time_s;
+        let blowby_mean = if duration_s > 0.0 {
+            acc.blowby_kg / duration_s
+        } else {
+            0.0
+        };
+        let rings = self
+            .rings
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let oil = acc.reservoir_oil_kg.get(i).copied().unwrap_or([0.0; 4]);
+                RingSummary {
+                    name: self.ring_names.get(i).cloned().unwrap_or_default(),
+                    lower_clearance_min_m: r.lower_mid.min,
+                    lower_clearance_max_m: r.lower_mid.max,
+                    upper_clearance_min_m: r.upper_mid.min,
+                    upper_clearance_max_m: r.upper_mid.max,
+                    lift_min_m: r.lift.min,
+                    lift_max_m: r.lift.max,
+                    twist_min_rad: r.twist.min,
+                    twist_max_rad: r.twist.max,
+                    oil_flow_accumulated_kg: ReservoirOil {
+                        tod: oil[0],
+                        tid: oil[1],
+                        bid: oil[2],
+                        bod: oil[3],
+                    },
+                }
+            })
+            .collect();
+        let regions = self
+            .regions
+            .iter()
+            .zip(&self.region_names)
+            .map(|(r, name)| RegionSummary {
+                name: name.clone(),
+                pressure_min_pa: r.min,
+                pressure_max_pa: r.max,
+                pressure_max_crank_angle_deg: r.max_at_deg,
+            })
+            .collect();
+        CycleSummary {
+            samples: self.samples,
+            duration_s,
+            steps: sim.stepper.stats.accepted - self.start_accepted,
+            rejected_steps: sim.stepper.stats.rejected - self.start_rejected,
+            newton_iterations: sim.stepper.newton.stats.iterations - self.start_iterations,
+            blowby_kg: acc.blowby_kg,
+            blowby_mean_kg_per_s: blowby_mean,
+            blowby_l_per_min: kg_per_s_to_normal_l_per_min(blowby_mean),
+            reverse_flow_kg: acc.reverse_flow_kg,
+            rings,
+            regions,
+        }
+    }
+}
+
+/// What `summary.json` holds: the run and its last cycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Cycles run.
+    pub cycles: u32,
+    /// Engine speed, rpm.
+    pub engine_speed_rpm: f64,
+    /// Control volumes per flank.
+    pub cells_per_flank: usize,
+    /// Mean wall-clock time per cycle over the whole run (model and output writing), s.
+    pub wall_seconds_per_cycle: f64,
+    /// Wall-clock time of the last cycle, s.
+    pub wall_seconds_last_cycle: f64,
+    /// Accepted internal steps in the last cycle.
+    pub steps_per_cycle: u64,
+    /// Rejected internal steps in the last cycle.
+    pub rejected_steps_per_cycle: u64,
+    /// Newton iterations (including those of rejected steps) per accepted step, last cycle.
+    pub newton_iterations_per_step: f64,
+    /// Mean blowby of the last cycle at 0 °C and 1 atm (R = 287.05 J/(kg K)), L/min.
+    pub blowby_l_per_min: f64,
+    /// Blowby mass of the last cycle, kg.
+    pub blowby_kg_per_cycle: f64,
+    /// Gas that flowed back into the cylinder in the last cycle, kg.
+    pub reverse_flow_kg_per_cycle: f64,
+    /// Relative error of the gas mass balance over the whole run.
+    pub gas_mass_balance_rel_error: f64,
+    /// Relative error of the oil mass balance over the whole run.
+    pub oil_mass_balance_rel_error: f64,
+    /// Per ring over the last cycle, pack order.
+    pub rings: Vec<RingSummary>,
+    /// Per region over the last cycle: the cylinder, then top to bottom.
+    pub regions: Vec<RegionSummary>,
+}
+
+impl RunSummary {
+    /// The summary of a run of `cycles` cycles whose cycles took `wall_seconds` each,
+    /// with `last` the last cycle's statistics and `sim` at the end of the run.
+    pub fn new(
+        sim: &Simulation,
+        engine_speed_rpm: f64,
+        cycles: u32,
+        wall_seconds: &[f64],
+        last: &CycleSummary,
+    ) -> Self {
+        let (gas, oil) = match sim.observe() {
+            Some(obs) => (
+                sim.gas_balance_rel_error(&obs),
+                sim.oil_balance_rel_error(&obs),
+            ),
+            None => (f64::NAN, f64::NAN),
+        };
+        let mean_wall = if wall_seconds.is_empty() {
+            0.0
+        } else {
+            wall_seconds.iter().sum::<f64>() / wall_seconds.len() as f64
+        };
+        Self {
+            cycles,
+            engine_speed_rpm,
+            cells_per_flank: sim.pack.layout.cells,
+            wall_seconds_per_cycle: mean_wall,
+            wall_seconds_last_cycle: wall_seconds.last().copied().unwrap_or(0.0),
+            steps_per_cycle: last.steps,
+            rejected_steps_per_cycle: last.rejected_steps,
+            newton_iterations_per_step: last.newton_iterations as f64 / (last.steps.max(1)) as f64,
+            blowby_l_per_min: last.blowby_l_per_min,
+            blowby_kg_per_cycle: last.blowby_kg,
+            reverse_flow_kg_per_cycle: last.reverse_flow_kg,
+            gas_mass_balance_rel_error: gas,
+            oil_mass_balance_rel_error: oil,
+            rings: last.rings.clone(),
+            regions: last.regions.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_density_and_conversion() {
+        let rho = normal_gas_density_kg_per_m3();
+        assert!((rho - 1.29227).abs() < 1e-4, "{rho}");
+        // 1 g/s of air is 46.4 L/min at normal conditions
+        let q = kg_per_s_to_normal_l_per_min(1e-3);
+        assert!((q - 60.0 / rho).abs() < 1e-9);
+    }
+
+    #[test]
+    fn cycle_angles_wrap_with_round_off() {
+        let r = |d: f64| d.to_radians();
+        assert_eq!(cycle_angle_deg(r(0.0)), 0.0);
+        assert!((cycle_angle_deg(r(725.0)) - 5.0).abs() < 1e-9);
+        assert_eq!(cycle_angle_deg(r(720.0) * (1.0 - 1e-16)), 0.0);
+        assert_eq!(cycle_index(r(720.0) * (1.0 - 1e-16)), 1);
+        assert_eq!(cycle_index(r(719.5)), 0);
+        assert_eq!(cycle_index(r(1440.25)), 2);
+    }
+}
