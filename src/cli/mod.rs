@@ -10,7 +10,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::io::config::{Config, ConfigError};
+use crate::io::config::{parse_override, Config, ConfigError, DEFAULT_NODE_NAME};
 use crate::io::output::OutputError;
 use crate::io::trace::{load_engine_cycle, TraceError};
 use crate::physics::engine::EngineCycle;
@@ -56,6 +56,10 @@ pub struct ModelArgs {
     /// Control volumes per flank (overrides `solver.cells_per_flank`; 4 to 400).
     #[arg(long, value_name = "N")]
     pub cells: Option<usize>,
+    /// Override a configuration key, e.g. `-p solver.newton_tolerance=1.0e-8` (the value
+    /// is YAML; repeatable; the key must exist in the file).
+    #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 /// Why a command failed.
@@ -103,13 +107,23 @@ pub struct Model {
 impl ModelArgs {
     /// Load the configuration and build the engine cycle.
     pub fn load(&self) -> Result<Model, CliError> {
-        load_model(&self.config, self.cells)
+        let overrides = self
+            .overrides
+            .iter()
+            .map(|o| parse_override(o))
+            .collect::<Result<Vec<_>, _>>()?;
+        load_model(&self.config, &overrides, self.cells)
     }
 }
 
-/// Load `config`, override the cells per flank with `cells`, build the engine cycle.
-pub fn load_model(config: &Path, cells: Option<usize>) -> Result<Model, CliError> {
-    let mut config = Config::load(config)?;
+/// Load `config` with the key `overrides`, override the cells per flank with `cells`,
+/// build the engine cycle.
+pub fn load_model(
+    config: &Path,
+    overrides: &[(String, serde_yaml_ng::Value)],
+    cells: Option<usize>,
+) -> Result<Model, CliError> {
+    let mut config = Config::load_layered(&[config.to_path_buf()], overrides, DEFAULT_NODE_NAME)?;
     if let Some(n) = cells {
         if !CELLS_RANGE.contains(&n) {
             return Err(CliError::Usage(format!(

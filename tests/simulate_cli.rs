@@ -1,0 +1,241 @@
+//! `ringpack simulate` end to end: the built binary on the HD baseline (1 cycle, 8 cells),
+//! the files it writes, and exit code 2 with a clear message on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ringpack::io::config::Config;
+
+const BIN: &str = env!("CARGO_BIN_EXE_ringpack");
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn hd_config() -> PathBuf {
+    repo().join("config/hd_diesel_baseline.yaml")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn number(v: &serde_json::Value, what: &str) -> f64 {
+    let x = v
+        .as_f64()
+        .unwrap_or_else(|| panic!("{what} is not a number: {v}"));
+    assert!(x.is_finite(), "{what} = {x} is not finite");
+    x
+}
+
+#[test]
+fn simulate_writes_timeseries_profiles_and_summary() {
+    let out = out_dir("simulate_hd_1cycle");
+    let run = Command::new(BIN)
+        .args(["simulate", "--cycles", "1", "--cells", "8", "--config"])
+        .arg(hd_config())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run ringpack");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "stderr: {stderr}\nstdout: {stdout}");
+    assert!(stdout.contains("L/min"), "{stdout}");
+    // not a terminal: one line per cycle instead of a progress bar
+    assert!(stderr.contains("cycle 1/1"), "{stderr}");
+
+    let cfg = Config::load(&hd_config()).expect("config");
+    let names = &cfg.ring_pack.ring_names;
+
+    // time series
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).expect("timeseries.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header[0], "crank_angle_deg");
+    let mut required: Vec<String> = [
+        "cycle",
+        "cycle_angle_deg",
+        "cylinder_pressure_pa",
+        "blowby_kg_per_s",
+        "blowby_cycle_kg",
+        "reverse_flow_cycle_kg",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for (i, name) in names.iter().enumerate() {
+        let p = format!("ring{}_{}_", i + 1, name);
+        for s in [
+            "lift_m",
+            "twist_rad",
+            "lift_rate_m_per_s",
+            "twist_rate_rad_per_s",
+            "force_gas_upper",
+            "force_gas_lower",
+            "force_asperity_upper",
+            "force_asperity_lower",
+            "force_corner_upper",
+            "force_corner_lower",
+            "force_friction",
+            "force_inertia",
+            "force_total",
+            "moment_gas_upper",
+            "moment_gas_lower",
+            "moment_asperity_upper",
+            "moment_asperity_lower",
+            "moment_corner",
+            "moment_friction",
+            "moment_face",
+            "moment_torsion",
+            "moment_total",
+            "wall_load",
+            "contact_upper",
+            "contact_lower",
+            "mid_clearance_upper_m",
+            "mid_clearance_lower_m",
+            "gap_flow_kg_per_s",
+            "upper_flank_in_kg_per_s",
+            "upper_flank_out_kg_per_s",
+            "lower_flank_in_kg_per_s",
+            "lower_flank_out_kg_per_s",
+            "groove_oil_kg",
+            "groove_fill_rate_kg_per_s",
+        ] {
+            required.push(format!("{p}{s}"));
+        }
+        for e in ["tod", "tid", "bid", "bod"] {
+            for s in [
+                format!("clearance_{e}_m"),
+                format!("oil_film_{e}_m"),
+                format!("oil_flow_{e}_kg_per_s"),
+                format!("oil_accumulated_{e}_kg"),
+            ] {
+                required.push(format!("{p}{s}"));
+            }
+        }
+    }
+    for r in ["groove_1", "land_2", "groove_2", "land_3", "groove_3"] {
+        required.push(format!("{r}_pressure_pa"));
+        required.push(format!("{r}_gas_mass_kg"));
+    }
+    for c in &required {
+        assert!(header.contains(&c.as_str()), "no column {c}");
+    }
+    let rows: Vec<&str> = lines.collect();
+    let expected = (720.0 / cfg.output.output_interval_deg).round() as usize + 1;
+    assert_eq!(rows.len(), expected);
+    for (n, row) in rows.iter().enumerate() {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "row {n}");
+        for c in cells {
+            let v: f64 = c.parse().unwrap_or_else(|_| panic!("row {n}: {c}"));
+            assert!(v.is_finite(), "row {n}: {c}");
+        }
+    }
+    let last: Vec<f64> = rows[rows.len() - 1]
+        .split(',')
+        .map(|c| c.parse().unwrap_or(f64::NAN))
+        .collect();
+    assert!((last[0] - 720.0).abs() < 1e-6, "last angle {}", last[0]);
+
+    // profiles: every configured angle, every ring and flank, every cell
+    let prof = std::fs::read_to_string(out.join("profiles.csv")).expect("profiles.csv");
+    let mut plines = prof.lines();
+    assert_eq!(
+        plines.next(),
+        Some("cycle,crank_angle_deg,cycle_angle_deg,ring,flank,cell,x_m,clearance_m,oil_fraction,oil_film_m,pressure_pa")
+    );
+    let n_angles = cfg.output.profile_crank_angles_deg.len();
+    assert_eq!(plines.count(), n_angles * names.len() * 2 * 8);
+
+    // summary
+    let json = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+    let s: serde_json::Value = serde_json::from_str(&json).expect("valid JSON");
+    for key in [
+        "cycles",
+        "engine_speed_rpm",
+        "cells_per_flank",
+        "wall_seconds_per_cycle",
+        "wall_seconds_last_cycle",
+        "steps_per_cycle",
+        "newton_iterations_per_step",
+        "blowby_l_per_min",
+        "reverse_flow_kg_per_cycle",
+        "gas_mass_balance_rel_error",
+        "oil_mass_balance_rel_error",
+    ] {
+        number(&s[key], key);
+    }
+    assert_eq!(s["cycles"], 1);
+    assert_eq!(s["cells_per_flank"], 8);
+    assert!(number(&s["gas_mass_balance_rel_error"], "gas") < 1e-6);
+    assert!(number(&s["oil_mass_balance_rel_error"], "oil") < 1e-6);
+    let rings = s["rings"].as_array().expect("rings");
+    assert_eq!(rings.len(), names.len());
+    for (r, name) in rings.iter().zip(names) {
+        assert_eq!(r["name"].as_str(), Some(name.as_str()));
+        for key in [
+            "lower_clearance_min_m",
+            "lower_clearance_max_m",
+            "upper_clearance_min_m",
+            "upper_clearance_max_m",
+            "twist_min_rad",
+            "twist_max_rad",
+        ] {
+            number(&r[key], key);
+        }
+        assert!(number(&r["lower_clearance_min_m"], "") <= number(&r["lower_clearance_max_m"], ""));
+        for e in ["tod", "tid", "bid", "bod"] {
+            number(&r["oil_flow_accumulated_kg"][e], e);
+        }
+    }
+    let regions = s["regions"].as_array().expect("regions");
+    let region_names: Vec<&str> = regions.iter().filter_map(|r| r["name"].as_str()).collect();
+    assert_eq!(
+        region_names,
+        ["cylinder", "groove_1", "land_2", "groove_2", "land_3", "groove_3"]
+    );
+    for r in regions {
+        for key in [
+            "pressure_min_pa",
+            "pressure_max_pa",
+            "pressure_max_crank_angle_deg",
+        ] {
+            number(&r[key], key);
+        }
+        let at = number(&r["pressure_max_crank_angle_deg"], "angle");
+        assert!((0.0..720.0).contains(&at));
+    }
+}
+
+#[test]
+fn missing_config_file_exits_with_code_2_naming_the_file() {
+    let out = out_dir("simulate_missing_config");
+    let bad = repo().join("config/no_such_engine.yaml");
+    let run = Command::new(BIN)
+        .args(["simulate", "--cycles", "1", "--config"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run ringpack");
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("no_such_engine.yaml"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn out_of_range_cells_exit_with_code_2() {
+    let run = Command::new(BIN)
+        .args(["bench", "--cells", "1", "--config"])
+        .arg(hd_config())
+        .output()
+        .expect("run ringpack");
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("--cells 1"), "{stderr}");
+}
