@@ -2,9 +2,11 @@
 //! 40 cells per flank (the benchmark resolution) and a cheaper 10-cell variant.
 //! Each case first runs one untimed warm-up cycle (the start-up transient); every
 //! measured iteration then continues the same run by one more cycle.
+//!
+//! `RINGPACK_BENCH_CONFIG=FILE` benchmarks another configuration file instead.
 
 use std::hint::black_box;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
@@ -14,10 +16,13 @@ use ringpack::run::offline::run_samples;
 use ringpack::run::simulation::Simulation;
 
 fn model(cells: usize) -> Model {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
+    let path = match std::env::var_os("RINGPACK_BENCH_CONFIG") {
+        Some(p) => PathBuf::from(p),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml"),
+    };
     match load_model(&path, &[], Some(cells)) {
         Ok(m) => m,
-        Err(e) => panic!("benchmark setup: {e}"),
+        Err(e) => panic!("benchmark setup ({}): {e}", path.display()),
     }
 }
 
@@ -54,7 +59,7 @@ fn cycle_40_cells(c: &mut Criterion) {
 }
 
 fn cycle_10_cells(c: &mut Criterion) {
-    bench_cells(c, 10, 10, 10);
+    bench_cells(c, 10, 10, 20);
 }
 
 criterion_group!(benches, cycle_10_cells, cycle_40_cells);
