@@ -224,7 +224,9 @@ impl Simulation {
         }
         // on failure everything is put back as it was, so the next sample starts clean
         let saved = (self.totals.clone(), self.cycle_totals.clone(), self.cycle_index);
-        let cycle = Self::cycle_of(sample.crank_angle_rad);
+        // the interval belongs to the cycle of its midpoint: an interval that ends on a
+        // cycle boundary still counts towards the cycle it closes
+        let cycle = Self::cycle_of(0.5 * (prev.crank_angle_rad + sample.crank_angle_rad));
         if cycle != self.cycle_index {
             self.cycle_totals = Totals::new(self.pack.layout.n_rings);
             self.cycle_index = cycle;
