@@ -22,8 +22,15 @@
 //! Boundaries: the pressure point of the adjacent region sits at the flank end, half a
 //! cell from the end cell's centre (`d = dx/2`); the ghost's oil fraction is
 //! `min(1, h_res / h_end)` (eqs. 2.33-2.36), and its clearance is the end cell's.
+//!
+//! [`FlankEval`] computes clearances and face fluxes; [`CellRows`] turns them into the
+//! cells' residual rows and Jacobian entries (for the coupled system and for
+//! [`FlankProblem`], one flank with prescribed ends and clearance, used by the
+//! closed-form checks in `tests/closed_form.rs`).
 
+use super::assembly::Sink;
 use super::geometry::FlankGeometry;
+use super::system::MIN_PRESSURE_PA;
 
 /// Oil conductance factor `phi_c = phi^2 (3 - phi) / 2` and its derivative (eq. 2.10).
 pub fn oil_conductance(phi: f64) -> (f64, f64) {
@@ -191,6 +198,7 @@ pub struct FlankBoundary {
 
 impl FlankEval {
     /// Evaluate clearances and fluxes. `p` and `phi` are read through `cell(j) -> (p, phi)`.
+    #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &mut self,
         geom: &FlankGeometry,
@@ -244,6 +252,303 @@ impl FlankEval {
     }
 }
 
+/// Where the unknowns that one flank's cell rows touch live. Each control volume's oil
+/// equation is written in the row of its oil fraction, its gas equation in the row of its
+/// pressure.
+#[derive(Debug, Clone, Copy)]
+pub struct FlankColumns<C> {
+    /// `cell(j) -> (pressure column, oil-fraction column)` of control volume `j`.
+    pub cell: C,
+    /// Column of the region pressure at the ID end, if it is an unknown.
+    pub id_pressure: Option<usize>,
+    /// Column of the region pressure at the OD end, if it is an unknown.
+    pub od_pressure: Option<usize>,
+    /// Columns of the ring's (lift, twist), if the clearance moves with unknowns (a
+    /// prescribed clearance has none).
+    pub pose: Option<(usize, usize)>,
+}
+
+/// The cell rows of one flank (thesis eqs. 2.20k-n, discretised per 2.25-2.28) for one
+/// backward-Euler step, written from an evaluated [`FlankEval`]: the single place where
+/// the flank's storage and flux terms become residual rows and Jacobian entries (used by
+/// the coupled system and by [`FlankProblem`]).
+#[derive(Debug, Clone, Copy)]
+pub struct CellRows<'a, C> {
+    /// The flank's grid.
+    pub geometry: &'a FlankGeometry,
+    /// Clearances and face fluxes at the current iterate.
+    pub eval: &'a FlankEval,
+    /// Where the unknowns live.
+    pub columns: FlankColumns<C>,
+    /// `R T` of the gas in the clearance, J/kg.
+    pub rt_j_per_kg: f64,
+    /// Step length, s.
+    pub dt_s: f64,
+    /// Floored clearance of every cell at the start of the step, m.
+    pub prev_h_m: &'a [f64],
+}
+
+impl<C: Fn(usize) -> (usize, usize)> CellRows<'_, C> {
+    /// Residuals into `r` (rows as in [`FlankColumns`]) and Jacobian entries into `jac`;
+    /// `y` is the current iterate, `prev` the state at the start of the step, both indexed
+    /// by the same columns. The sequence of `add` calls depends only on the columns.
+    pub fn assemble<S: Sink>(&self, y: &[f64], prev: &[f64], r: &mut [f64], jac: &mut S) {
+        let f = self.geometry;
+        let fe = self.eval;
+        let cols = &self.columns;
+        let dt = self.dt_s;
+        let rt = self.rt_j_per_kg;
+        let n = f.cells();
+        let dx = f.dx_m;
+        let want = jac.wants_jacobian();
+        for j in 0..n {
+            let (col_p, col_f) = (cols.cell)(j);
+            let pj = y[col_p];
+            let phij = y[col_f];
+            let h = fe.h[j];
+            let hn = self.prev_h_m[j];
+            let pn = prev[col_p];
+            let phin = prev[col_f];
+            let fl = &fe.faces[j];
+            let fr = &fe.faces[j + 1];
+            let (row_o, row_g) = (col_f, col_p);
+            r[row_o] = dx * (phij * h - phin * hn) + dt * (fr.oil - fl.oil);
+            r[row_g] =
+                dx * ((1.0 - phij) * h * pj - (1.0 - phin) * hn * pn) / rt + dt * (fr.gas - fl.gas);
+            if !want {
+                continue;
+            }
+            for (row, d, st_p, st_f, st_h) in [
+                (row_o, 0usize, 0.0, dx * h, dx * phij),
+                (
+                    row_g,
+                    1usize,
+                    dx * (1.0 - phij) * h / rt,
+                    -dx * h * pj / rt,
+                    dx * (1.0 - phij) * pj / rt,
+                ),
+            ] {
+                let dl = if d == 0 { &fl.d_oil } else { &fl.d_gas };
+                let dr = if d == 0 { &fr.d_oil } else { &fr.d_gas };
+                // left neighbour (or the region at the ID end)
+                if j > 0 {
+                    let (lp, lf) = (cols.cell)(j - 1);
+                    jac.add(row, lp, -dt * dl[slot::PL]);
+                    jac.add(row, lf, -dt * dl[slot::FL]);
+                } else if let Some(c) = cols.id_pressure {
+                    jac.add(row, c, -dt * dl[slot::PL]);
+                }
+                jac.add(row, col_p, st_p + dt * (dr[slot::PL] - dl[slot::PR]));
+                jac.add(row, col_f, st_f + dt * (dr[slot::FL] - dl[slot::FR]));
+                // right neighbour (or the region at the OD end)
+                if j + 1 < n {
+                    let (rp, rf) = (cols.cell)(j + 1);
+                    jac.add(row, rp, dt * dr[slot::PR]);
+                    jac.add(row, rf, dt * dr[slot::FR]);
+                } else if let Some(c) = cols.od_pressure {
+                    jac.add(row, c, dt * dr[slot::PR]);
+                }
+                // clearances of j-1, j, j+1 -> lift and twist
+                if let Some((z_col, a_col)) = cols.pose {
+                    let mut dz = 0.0;
+                    let mut da = 0.0;
+                    let mut chain = |k: usize, v: f64| {
+                        let s = f.sign * fe.dh[k] * v;
+                        dz += s;
+                        da += s * f.x_m[k];
+                    };
+                    chain(j, st_h + dt * (dr[slot::HL] - dl[slot::HR]));
+                    if j > 0 {
+                        chain(j - 1, -dt * dl[slot::HL]);
+                    }
+                    if j + 1 < n {
+                        chain(j + 1, dt * dr[slot::HR]);
+                    }
+                    jac.add(row, z_col, dz);
+                    jac.add(row, a_col, da);
+                }
+            }
+        }
+    }
+}
+
+/// Lift and twist of a ring, which set a flank's clearance profile.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Pose {
+    /// Lift, m.
+    pub lift_m: f64,
+    /// Twist, rad.
+    pub twist_rad: f64,
+}
+
+/// One flank channel on its own, for closed-form checks: prescribed region pressures
+/// and reservoirs at both ends, and a prescribed clearance (the ring's [`Pose`] at the
+/// start and at the end of the step, so squeeze comes in through `dh/dt` exactly as in the
+/// coupled system). The unknowns are the cells' (pressure, oil fraction), interleaved:
+/// cell `j` has its pressure at `2 j` and its oil fraction at `2 j + 1`. Residuals and
+/// Jacobian come from [`FlankEval`] and [`CellRows`], the code the coupled system uses.
+#[derive(Debug, Clone)]
+pub struct FlankProblem {
+    /// The flank's grid and fixed clearance profile.
+    pub geometry: FlankGeometry,
+    /// Transport coefficients.
+    pub fluids: FlankFluids,
+    /// Region pressures and reservoir heights at the two ends.
+    pub boundary: FlankBoundary,
+    /// Clearance floor, m (see [`smooth_floor`]).
+    pub min_clearance_m: f64,
+    /// Pose at the end of the step.
+    pub pose: Pose,
+    /// Step length, s.
+    pub dt_s: f64,
+    prev: Vec<f64>,
+    prev_h: Vec<f64>,
+    eval: FlankEval,
+}
+
+impl FlankProblem {
+    /// A problem on `geometry` with the clearance held at `pose`, starting from `prev`
+    /// (length `2 cells`), stepping `dt_s` seconds.
+    pub fn new(
+        geometry: FlankGeometry,
+        fluids: FlankFluids,
+        boundary: FlankBoundary,
+        min_clearance_m: f64,
+        pose: Pose,
+        dt_s: f64,
+        prev: &[f64],
+    ) -> Self {
+        let n = geometry.cells();
+        let mut p = Self {
+            geometry,
+            fluids,
+            boundary,
+            min_clearance_m,
+            pose,
+            dt_s,
+            prev: vec![0.0; 2 * n],
+            prev_h: vec![0.0; n],
+            eval: FlankEval::default(),
+        };
+        p.begin_step(prev, pose, pose, dt_s);
+        p
+    }
+
+    /// Number of unknowns, `2 cells`.
+    pub fn len(&self) -> usize {
+        2 * self.geometry.cells()
+    }
+
+    /// Always false (a flank has at least one cell).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Column of the pressure of cell `j`.
+    pub fn pressure_col(j: usize) -> usize {
+        2 * j
+    }
+
+    /// Column of the oil fraction of cell `j`.
+    pub fn oil_fraction_col(j: usize) -> usize {
+        2 * j + 1
+    }
+
+    /// A state of `cells` cells, each at pressure `p` and oil fraction `phi`.
+    pub fn uniform_state(cells: usize, p: f64, phi: f64) -> Vec<f64> {
+        (0..cells).flat_map(|_| [p, phi]).collect()
+    }
+
+    /// Set up the step from `prev` (at `prev_pose`) over `dt_s` to `pose`.
+    pub fn begin_step(&mut self, prev: &[f64], prev_pose: Pose, pose: Pose, dt_s: f64) {
+        self.prev.copy_from_slice(prev);
+        for (j, h) in self.prev_h.iter_mut().enumerate() {
+            let raw = self
+                .geometry
+                .clearance(j, prev_pose.lift_m, prev_pose.twist_rad);
+            *h = smooth_floor(raw, self.min_clearance_m).0;
+        }
+        self.pose = pose;
+        self.dt_s = dt_s;
+    }
+
+    /// Clearances and fluxes at the last evaluation.
+    pub fn flank(&self) -> &FlankEval {
+        &self.eval
+    }
+
+    /// Evaluate clearances and fluxes at `y` (without assembling rows).
+    pub fn evaluate(&mut self, y: &[f64]) {
+        self.eval.evaluate(
+            &self.geometry,
+            &self.fluids,
+            self.min_clearance_m,
+            self.pose.lift_m,
+            self.pose.twist_rad,
+            &self.boundary,
+            |j| (y[Self::pressure_col(j)], y[Self::oil_fraction_col(j)]),
+        );
+    }
+
+    /// Residual (physical units, as the coupled system's cell rows) at `y`, and Jacobian
+    /// entries into `jac`.
+    pub fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) {
+        self.evaluate(y);
+        let rows = CellRows {
+            geometry: &self.geometry,
+            eval: &self.eval,
+            columns: FlankColumns {
+                cell: |j| (Self::pressure_col(j), Self::oil_fraction_col(j)),
+                id_pressure: None,
+                od_pressure: None,
+                pose: None,
+            },
+            rt_j_per_kg: self.fluids.rt_j_per_kg,
+            dt_s: self.dt_s,
+            prev_h_m: &self.prev_h,
+        };
+        rows.assemble(y, &self.prev, r, jac);
+    }
+
+    /// Keep an iterate physical: oil fractions in [0, 1], pressures at least
+    /// [`MIN_PRESSURE_PA`] (as the coupled system does).
+    pub fn project(&self, y: &mut [f64]) {
+        for j in 0..self.geometry.cells() {
+            let p = Self::pressure_col(j);
+            y[p] = y[p].max(MIN_PRESSURE_PA);
+            let f = Self::oil_fraction_col(j);
+            y[f] = y[f].clamp(0.0, 1.0);
+        }
+    }
+
+    /// Scales of the unknowns (`p_ref`, 1) and of the rows, with `p_ref` the larger end
+    /// pressure and `h_ref` the largest clearance at the end pose: each row's scale is the
+    /// larger of its storage scale (`dx h_ref`, `dx h_ref p_ref / (R T)`) and `dt` times
+    /// the flux of a face with clearance `h_ref` and pressure difference `p_ref`, so that
+    /// one tolerance fits both a short transient step and a long step to steady state.
+    pub fn scales_into(&self, unknown: &mut [f64], residual: &mut [f64]) {
+        let g = &self.geometry;
+        let dx = g.dx_m;
+        let rt = self.fluids.rt_j_per_kg;
+        let p_ref = self.boundary.p_id.max(self.boundary.p_od);
+        let h_ref = (0..g.cells())
+            .map(|j| {
+                let raw = g.clearance(j, self.pose.lift_m, self.pose.twist_rad);
+                smooth_floor(raw, self.min_clearance_m).0
+            })
+            .fold(0.0, f64::max);
+        let h3 = h_ref * h_ref * h_ref;
+        let oil_flux = h3 * p_ref / (12.0 * self.fluids.oil_viscosity_pa_s * dx);
+        let gas_flux = h3 * p_ref * p_ref / (24.0 * self.fluids.gas_viscosity_pa_s * rt * dx);
+        for j in 0..g.cells() {
+            unknown[Self::pressure_col(j)] = p_ref;
+            unknown[Self::oil_fraction_col(j)] = 1.0;
+            residual[Self::oil_fraction_col(j)] = (dx * h_ref).max(self.dt_s * oil_flux);
+            residual[Self::pressure_col(j)] = (dx * h_ref * p_ref / rt).max(self.dt_s * gas_flux);
+        }
+    }
+}
+
 /// Ghost-cell oil fraction `min(1, h_res / h)` and its derivative with respect to `h`.
 fn ghost_phi(reservoir_m: f64, h: f64) -> (f64, f64) {
     let r = reservoir_m.max(0.0);
@@ -257,6 +562,7 @@ fn ghost_phi(reservoir_m: f64, h: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::layout::Side;
 
     #[test]
     fn conductances_at_the_ends() {
@@ -274,6 +580,58 @@ mod tests {
         assert!((a - b).abs() < 1e-15 && (da - db).abs() < 1e-6);
         assert_eq!(smooth_floor(-1.0, hm), (hm, 0.0));
         assert!((smooth_floor(0.0, hm).0 - hm).abs() < 1e-20);
+    }
+
+    #[test]
+    fn flank_problem_jacobian_matches_finite_differences() {
+        use crate::physics::assembly::{DenseSink, NoJacobian};
+        let fluids = FlankFluids {
+            oil_viscosity_pa_s: 0.01,
+            gas_viscosity_pa_s: 2e-5,
+            rt_j_per_kg: 287.0 * 450.0,
+        };
+        // tapered flank, partial films, one reservoir shallower than the clearance
+        let geom = FlankGeometry::plain(Side::Lower, -2e-3, 1.5e-3, 6, 2e-6, 1e-3);
+        let bc = FlankBoundary {
+            p_id: 2.5e5,
+            p_od: 1.2e5,
+            reservoir_id_m: 1.0e-6,
+            reservoir_od_m: 20e-6,
+        };
+        let pose = |z| Pose {
+            lift_m: z,
+            twist_rad: 2e-4,
+        };
+        let n = 12;
+        let y: Vec<f64> = (0..6)
+            .flat_map(|j| [2.4e5 - 2e4 * j as f64, 0.1 + 0.13 * j as f64])
+            .collect();
+        let prev: Vec<f64> = y.iter().map(|v| v * 0.97).collect();
+        let mut prob = FlankProblem::new(geom, fluids, bc, 1e-8, pose(3e-6), 1e-5, &prev);
+        prob.begin_step(&prev, pose(3.1e-6), pose(3e-6), 1e-5);
+        let mut r = vec![0.0; n];
+        let mut jac = DenseSink::new(n);
+        prob.eval(&y, &mut r, &mut jac);
+        let (mut u, mut s) = (vec![0.0; n], vec![0.0; n]);
+        prob.scales_into(&mut u, &mut s);
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        for col in 0..n {
+            let h = 1e-6 * u[col];
+            let mut yp = y.clone();
+            yp[col] += h;
+            let mut ym = y.clone();
+            ym[col] -= h;
+            prob.eval(&yp, &mut rp, &mut NoJacobian);
+            prob.eval(&ym, &mut rm, &mut NoJacobian);
+            for row in 0..n {
+                let fd = (rp[row] - rm[row]) / (2.0 * h) * u[col] / s[row];
+                let an = jac.get(row, col) * u[col] / s[row];
+                assert!(
+                    (fd - an).abs() < 1e-6 * (1.0 + an.abs()),
+                    "d r{row} / d y{col}: analytic {an:e} vs fd {fd:e}"
+                );
+            }
+        }
     }
 
     #[test]

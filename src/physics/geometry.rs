@@ -43,6 +43,7 @@ pub struct FlankGeometry {
 }
 
 impl FlankGeometry {
+    #[allow(clippy::too_many_arguments)]
     fn new(
         side: Side,
         x_id: f64,
@@ -78,6 +79,29 @@ impl FlankGeometry {
             id_cut,
             od_cut,
         }
+    }
+
+    /// A flank without cuts, from `x_id_m` to `x_od_m` in `cells` control volumes, whose
+    /// clearance at zero lift and twist is `base_m + slope x` (for closed-form checks and
+    /// single-flank problems; a ring's flanks come from [`RingGeometry::new`]).
+    pub fn plain(
+        side: Side,
+        x_id_m: f64,
+        x_od_m: f64,
+        cells: usize,
+        base_m: f64,
+        slope: f64,
+    ) -> Self {
+        Self::new(
+            side,
+            x_id_m,
+            x_od_m,
+            cells,
+            base_m,
+            slope,
+            Cut::NONE,
+            Cut::NONE,
+        )
     }
 
     /// Raw clearance at any radial position `x` (m) of the flank, m.

@@ -13,7 +13,9 @@
 //! unknown region its gas-mass row.
 
 use super::assembly::Sink;
-use super::flank::{slot, smooth_floor, FlankBoundary, FlankEval, FlankFluids};
+use super::flank::{
+    slot, smooth_floor, CellRows, FlankBoundary, FlankColumns, FlankEval, FlankFluids,
+};
 use super::geometry::{land_volume_m3, RingGeometry};
 use super::layout::{Layout, Region, Side};
 use super::params::{Reservoirs, RingPackParams};
@@ -503,82 +505,20 @@ impl<'a> StepSystem<'a> {
             let rt = pack.rt(g.groove_temperature_k);
             // ---- flank control volumes (eqs. 2.20k-n)
             for (si, side) in Side::BOTH.into_iter().enumerate() {
-                let f = g.flank(side);
-                let fe = sc.flank(side);
-                let n = f.cells();
-                let dx = f.dx_m;
-                let od_col = pack.region_col(l.region_outside(i, side));
-                for j in 0..n {
-                    let pj = y[l.cell_pressure(i, side, j)];
-                    let phij = y[l.cell_oil_fraction(i, side, j)];
-                    let h = fe.h[j];
-                    let hn = self.prev_h[i][si][j];
-                    let pn = prev[l.cell_pressure(i, side, j)];
-                    let phin = prev[l.cell_oil_fraction(i, side, j)];
-                    let fl = &fe.faces[j];
-                    let fr = &fe.faces[j + 1];
-                    let row_o = l.cell_oil_fraction(i, side, j);
-                    let row_g = l.cell_pressure(i, side, j);
-                    r[row_o] = dx * (phij * h - phin * hn) + dt * (fr.oil - fl.oil);
-                    r[row_g] = dx * ((1.0 - phij) * h * pj - (1.0 - phin) * hn * pn) / rt
-                        + dt * (fr.gas - fl.gas);
-                    if !want {
-                        continue;
-                    }
-                    for (row, d, st_p, st_f, st_h) in [
-                        (row_o, 0usize, 0.0, dx * h, dx * phij),
-                        (
-                            row_g,
-                            1usize,
-                            dx * (1.0 - phij) * h / rt,
-                            -dx * h * pj / rt,
-                            dx * (1.0 - phij) * pj / rt,
-                        ),
-                    ] {
-                        let dl = if d == 0 { &fl.d_oil } else { &fl.d_gas };
-                        let dr = if d == 0 { &fr.d_oil } else { &fr.d_gas };
-                        // left neighbour (or the groove at the ID end)
-                        if j > 0 {
-                            jac.add(row, l.cell_pressure(i, side, j - 1), -dt * dl[slot::PL]);
-                            jac.add(row, l.cell_oil_fraction(i, side, j - 1), -dt * dl[slot::FL]);
-                        } else {
-                            jac.add(row, groove_col, -dt * dl[slot::PL]);
-                        }
-                        jac.add(
-                            row,
-                            l.cell_pressure(i, side, j),
-                            st_p + dt * (dr[slot::PL] - dl[slot::PR]),
-                        );
-                        jac.add(
-                            row,
-                            l.cell_oil_fraction(i, side, j),
-                            st_f + dt * (dr[slot::FL] - dl[slot::FR]),
-                        );
-                        if j + 1 < n {
-                            jac.add(row, l.cell_pressure(i, side, j + 1), dt * dr[slot::PR]);
-                            jac.add(row, l.cell_oil_fraction(i, side, j + 1), dt * dr[slot::FR]);
-                        } else if let Some(c) = od_col {
-                            jac.add(row, c, dt * dr[slot::PR]);
-                        }
-                        // clearances of j-1, j, j+1 -> lift and twist
-                        let mut dz = 0.0;
-                        let mut da = 0.0;
-                        let mut chain = |k: usize, v: f64| {
-                            let s = f.sign * fe.dh[k] * v;
-                            dz += s;
-                            da += s * f.x_m[k];
-                        };
-                        chain(j, st_h + dt * (dr[slot::HL] - dl[slot::HR]));
-                        if j > 0 {
-                            chain(j - 1, -dt * dl[slot::HL]);
-                        }
-                        if j + 1 < n {
-                            chain(j + 1, dt * dr[slot::HR]);
-                        }
-                        jac.add(row, z_col, dz);
-                        jac.add(row, a_col, da);
-                    }
-                }
+                let rows = CellRows {
+                    geometry: g.flank(side),
+                    eval: sc.flank(side),
+                    columns: FlankColumns {
+                        cell: |j| (l.cell_pressure(i, side, j), l.cell_oil_fraction(i, side, j)),
+                        id_pressure: Some(groove_col),
+                        od_pressure: pack.region_col(l.region_outside(i, side)),
+                        pose: Some((z_col, a_col)),
+                    },
+                    rt_j_per_kg: rt,
+                    dt_s: dt,
+                    prev_h_m: &self.prev_h[i][si],
+                };
+                rows.assemble(y, prev, r, jac);
             }
             // ---- groove oil inventory (eqs. 2.20i-j): oil leaving the flanks at TID/BID
             let row = l.groove_oil(i);

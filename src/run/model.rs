@@ -3,6 +3,7 @@
 use crate::numerics::newton::NonlinearSystem;
 use crate::numerics::stepper::StepProblem;
 use crate::physics::assembly::Sink;
+use crate::physics::flank::FlankProblem;
 use crate::physics::system::{Boundary, EvalError, StepSystem};
 
 impl NonlinearSystem for StepSystem<'_> {
@@ -30,5 +31,32 @@ impl StepProblem for StepSystem<'_> {
 
     fn begin_step(&mut self, prev: &[f64], dt: f64, input: &Boundary) {
         StepSystem::begin_step(self, prev, dt, *input)
+    }
+}
+
+/// A single flank with prescribed boundaries and clearance (closed-form checks).
+impl NonlinearSystem for FlankProblem {
+    type Error = std::convert::Infallible;
+
+    fn len(&self) -> usize {
+        FlankProblem::len(self)
+    }
+
+    fn eval<S: Sink>(
+        &mut self,
+        y: &[f64],
+        r: &mut [f64],
+        jac: &mut S,
+    ) -> Result<(), std::convert::Infallible> {
+        FlankProblem::eval(self, y, r, jac);
+        Ok(())
+    }
+
+    fn project(&self, y: &mut [f64]) {
+        FlankProblem::project(self, y)
+    }
+
+    fn scales(&self, unknown: &mut [f64], residual: &mut [f64]) {
+        self.scales_into(unknown, residual)
     }
 }

@@ -1,0 +1,146 @@
+//! Mass conservation over a whole engine cycle of the HD diesel baseline (issue 2, "Tests
+//! that must exist and pass"; MODEL.md, "Checks that make the model believable").
+
+use std::path::Path;
+
+use ringpack::io::config::Config;
+use ringpack::io::trace::load_engine_cycle;
+use ringpack::physics::system::Observation;
+use ringpack::run::offline::input_sample;
+use ringpack::run::simulation::{Simulation, Totals};
+
+/// Control volumes per flank: small, to keep the test fast (the balance is exact for
+/// any `N`). Note (found while writing this test, on main at 280b723): with this config
+/// at 10, 12, 16, 20, 30 or 40 cells the run stops with "no convergence at the minimum
+/// step" (line search) somewhere between the first sample and firing TDC; 8 cells runs
+/// through.
+const CELLS: usize = 8;
+/// Warm-up before the balanced cycle, crank-angle degrees (the start-up transient from
+/// the initial state is the hardest part for the solver; the balance is checked both
+/// with and without it).
+const WARM_UP_DEG: f64 = 90.0;
+/// Required relative accuracy (issue 2).
+const TOLERANCE: f64 = 1e-9;
+
+/// Gas and oil inventories from the parts of an observation: regions and flank
+/// clearances for gas, flank clearances and groove backs for oil, kg.
+fn inventories(obs: &Observation) -> (f64, f64) {
+    let gas = obs.region_gas_kg.iter().sum::<f64>()
+        + obs.rings.iter().map(|r| r.flank_gas_kg).sum::<f64>();
+    let oil = obs
+        .rings
+        .iter()
+        .map(|r| r.flank_oil_kg + r.groove_oil_kg)
+        .sum::<f64>();
+    (gas, oil)
+}
+
+/// Oil that entered the pack through the outer reservoirs (TOD and BOD of every ring),
+/// summed from the per-reservoir integrals, kg.
+fn outer_oil_in(t: &Totals) -> f64 {
+    t.reservoir_oil_kg.iter().map(|r| r[0] + r[3]).sum()
+}
+
+/// Over one whole cycle (720 deg) of `config/hd_diesel_baseline.yaml` at 8 cells per
+/// flank, after a 90-deg warm-up:
+///
+/// - gas: `M_gas(end) - M_gas(start) = integral (cylinder -> pack) dt - integral blowby dt`,
+///   with `M_gas` the gas in every unknown region (groove backs with their gas volume
+///   reduced by the oil, lands) and in every flank clearance; the only outer gas
+///   boundaries are the cylinder (ring 1's gap and upper flank OD face) and the crankcase
+///   (last ring's gap and lower flank OD face);
+/// - oil: `M_oil(end) - M_oil(start) = integral (oil in at TOD and BOD of every ring) dt`,
+///   with `M_oil` the oil in the flank clearances and the groove backs (TID/BID flows are
+///   internal: each groove's oil changes by minus what its flanks took at TID and BID);
+///
+/// each to a relative error below 1e-9 of the mean inventory. This holds to the Newton
+/// tolerance and round-off because every storage row is "storage now - storage before +
+/// dt * net outflow = 0" (backward Euler) and the `Totals` integrate the very fluxes of
+/// the converged end-of-step state with the same `dt` (thesis eqs. 2.20a-d, i-n).
+///
+/// The inventories are recomputed from their parts in the `Observation`, the outer oil
+/// inflow from the per-reservoir integrals, and the per-groove oil balance is checked
+/// too; `Simulation::{gas,oil}_balance_rel_error` (since the first sample, warm-up
+/// included) must agree.
+#[test]
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
+    let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    cfg.solver.cells_per_flank = CELLS;
+    let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
+    let interval = cfg.output.input_interval_deg;
+    let warm = (WARM_UP_DEG / interval).round() as u64;
+    let per_cycle = (720.0 / interval).round() as u64;
+    let mut sim = Simulation::new(cfg.ring_pack.clone(), &cfg.solver);
+
+    let mut start: Option<(Observation, Totals)> = None;
+    let mut last = None;
+    for k in 0..=warm + per_cycle {
+        let adv = sim
+            .advance_to(input_sample(&cycle, interval, k))
+            .unwrap_or_else(|e| panic!("sample {k}: {e}"));
+        if k == warm {
+            start = Some((adv.observation.clone(), sim.totals.clone()));
+        }
+        last = Some(adv.observation);
+    }
+    let (obs0, tot0) = start.expect("warm-up reached");
+    let obs1 = last.expect("cycle run");
+    let tot1 = &sim.totals;
+
+    // inventories from their parts agree with the observation's totals
+    let (gas0, oil0) = inventories(&obs0);
+    let (gas1, oil1) = inventories(&obs1);
+    for (a, b) in [
+        (gas0, obs0.gas_inventory_kg),
+        (gas1, obs1.gas_inventory_kg),
+        (oil0, obs0.oil_inventory_kg),
+        (oil1, obs1.oil_inventory_kg),
+    ] {
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "{a} vs {b}");
+    }
+    let oil_in = outer_oil_in(tot1) - outer_oil_in(&tot0);
+    let oil_in_direct = tot1.oil_boundary_inflow_kg - tot0.oil_boundary_inflow_kg;
+    assert!((oil_in - oil_in_direct).abs() <= 1e-12 * oil1.max(oil_in.abs()));
+
+    // gas over the cycle
+    let cyl_in = tot1.cylinder_outflow_kg - tot0.cylinder_outflow_kg;
+    let blowby = tot1.blowby_kg - tot0.blowby_kg;
+    let gas_err = ((gas1 - gas0) - (cyl_in - blowby)).abs() / (0.5 * (gas0 + gas1));
+    // oil over the cycle
+    let oil_err = ((oil1 - oil0) - oil_in).abs() / (0.5 * (oil0 + oil1));
+    // per groove: its oil changes by minus what its flanks took at TID and BID
+    let mut groove_err = 0.0f64;
+    for (i, (r0, r1)) in obs0.rings.iter().zip(&obs1.rings).enumerate() {
+        let taken = (tot1.reservoir_oil_kg[i][1] - tot0.reservoir_oil_kg[i][1])
+            + (tot1.reservoir_oil_kg[i][2] - tot0.reservoir_oil_kg[i][2]);
+        let e = ((r1.groove_oil_kg - r0.groove_oil_kg) + taken).abs()
+            / (0.5 * (r0.groove_oil_kg + r1.groove_oil_kg));
+        groove_err = groove_err.max(e);
+    }
+    let sim_gas = sim.gas_balance_rel_error(&obs1);
+    let sim_oil = sim.oil_balance_rel_error(&obs1);
+    println!(
+        "cycle after {WARM_UP_DEG} deg warm-up, N = {CELLS}: gas inventory {gas0:.6e} -> \
+         {gas1:.6e} kg, cylinder -> pack {cyl_in:.6e} kg, blowby {blowby:.6e} kg, \
+         rel error {gas_err:.3e}; oil {oil0:.6e} -> {oil1:.6e} kg, in at TOD/BOD \
+         {oil_in:.6e} kg, rel error {oil_err:.3e}; worst groove oil rel error \
+         {groove_err:.3e}; since the first sample: gas {sim_gas:.3e}, oil {sim_oil:.3e}; \
+         {} steps, {} rejected",
+        sim.stepper.stats.accepted, sim.stepper.stats.rejected
+    );
+    assert!(gas_err < TOLERANCE, "gas balance off by {gas_err:e}");
+    assert!(oil_err < TOLERANCE, "oil balance off by {oil_err:e}");
+    assert!(
+        groove_err < TOLERANCE,
+        "groove oil balance off by {groove_err:e}"
+    );
+    assert!(
+        sim_gas < TOLERANCE,
+        "gas balance since start off by {sim_gas:e}"
+    );
+    assert!(
+        sim_oil < TOLERANCE,
+        "oil balance since start off by {sim_oil:e}"
+    );
+}
