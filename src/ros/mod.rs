@@ -4,12 +4,16 @@
 //! - [`cdr`]: the bytes those messages have on the wire.
 //! - [`args`]: the `--ros-args` command line and ROS 2 name resolution.
 //! - [`context`]: DDS participants restricted to loopback unless asked otherwise.
+//! - [`node`]: the co-simulation node (`ringpack-node`).
+//! - [`publisher`]: the scripted engine-cycle publisher (`engine-cycle-publisher`).
 //! - [`topics`]: the default topic names (relative, so that `__ns` moves them all).
 
 pub mod args;
 pub mod cdr;
 pub mod context;
 pub mod msgs;
+pub mod node;
+pub mod publisher;
 
 /// Default topic names of the node. They are relative, so they resolve under the node's
 /// namespace (`engine/cylinder_pressure` is `/engine/cylinder_pressure` in the root namespace

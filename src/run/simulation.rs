@@ -193,6 +193,30 @@ impl Simulation {
         Some(sys.observe(&self.state))
     }
 
+    /// Restart the time and cycle bookkeeping at `sample` without stepping: the model state
+    /// (ring positions, pressures, oil) is kept, `sample` becomes the last sample (so the next
+    /// [`Self::advance_to`] steps from it), the cycle totals are cleared and the cycle index is
+    /// taken from `sample`'s crank angle. The run totals are kept. Used by the ROS node when
+    /// the input's stamps go backwards or its crank angle jumps. Before the first sample this
+    /// is the same as [`Self::advance_to`] (initialisation).
+    pub fn restart_at(&mut self, sample: InputSample) -> Result<Advance, SimError> {
+        if self.last.is_none() {
+            return self.advance_to(sample);
+        }
+        let w = sample.engine_speed_rad_per_s;
+        if !(w.is_finite() && w > 0.0) {
+            return Err(SimError::BadSpeed(w));
+        }
+        self.cycle_totals = Totals::new(self.pack.layout.n_rings);
+        self.cycle_index = Self::cycle_of(sample.crank_angle_rad);
+        self.last = Some(sample);
+        let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, sample.boundary());
+        Ok(Advance {
+            observation: sys.observe(&self.state),
+            steps: 0,
+        })
+    }
+
     /// Advance the model to `sample`. The first sample initialises the state.
     pub fn advance_to(&mut self, sample: InputSample) -> Result<Advance, SimError> {
         let w = sample.engine_speed_rad_per_s;

@@ -1,0 +1,301 @@
+//! The scripted engine-cycle publisher (`engine-cycle-publisher`): publishes
+//! `CylinderPressure` and `PistonKinematics` from an [`EngineCycle`] (synthetic or CSV, as
+//! `ringpack simulate` loads it) at a fixed crank-angle resolution.
+//!
+//! # Stamps
+//! Sample `k` is at simulated time `t_k = round(k * dt * 1e9) ns` (`dt` the resolution over the
+//! crank speed), i.e. the sample instants are rounded to whole nanoseconds so that a stamp
+//! carries them exactly; its stamp is `epoch + t_k` with a fixed `epoch` ([`DEFAULT_EPOCH_S`]),
+//! so runs are deterministic. The node turns stamp differences back into seconds with the
+//! same [`nanos_to_s`], so the model sees exactly the `f64` times this publisher sampled the
+//! cycle at ([`reference_sample`]).
+//!
+//! # Pacing
+//! - `realtime`: sample `k` is sent at wall time `start + t_k`;
+//! - `fast`: as fast as reliable delivery allows;
+//! - `lockstep`: sample `k + 1` only after the node's `ringpack/ring_states` with the stamp of
+//!   sample `k` arrived (or a timeout passed, which is counted), so a co-simulation is
+//!   deterministic and never overruns the node.
+
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use ros2_client::{Context, Name, NodeName, NodeOptions};
+
+use crate::physics::engine::EngineCycle;
+use crate::ros::args::NameResolver;
+use crate::ros::msgs::builtin_interfaces::Time;
+use crate::ros::msgs::std_msgs::Header;
+use crate::ros::msgs::{CylinderPressure, PistonKinematics, RingStates, RosMessage};
+use crate::ros::node::core::nanos_to_s;
+use crate::ros::node::reliable_qos;
+use crate::ros::topics;
+use crate::run::offline::to_input;
+use crate::run::simulation::InputSample;
+
+/// Stamp of simulated time 0, s.
+pub const DEFAULT_EPOCH_S: i32 = 1000;
+
+/// How the publisher paces the samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Pace {
+    /// At the simulated time's pace.
+    Realtime,
+    /// As fast as possible.
+    Fast,
+    /// Each sample after the node's output for the previous one.
+    Lockstep,
+}
+
+/// What to publish and how.
+#[derive(Debug, Clone)]
+pub struct PublisherOptions {
+    /// Crank-angle interval between samples, deg.
+    pub resolution_deg: f64,
+    /// Whole cycles (the sample at the end of the last cycle is included).
+    pub cycles: u32,
+    /// Pacing.
+    pub pace: Pace,
+    /// Stamp of simulated time 0, s.
+    pub epoch_s: i32,
+    /// Lockstep: how long to wait for the node's output of one sample.
+    pub lockstep_timeout: Duration,
+    /// How long to wait for the node to be discovered before giving up.
+    pub discovery_timeout: Duration,
+    /// QoS history depth.
+    pub history_depth: i64,
+    /// Node name of the publisher.
+    pub node_name: String,
+}
+
+impl Default for PublisherOptions {
+    fn default() -> Self {
+        Self {
+            resolution_deg: 1.0,
+            cycles: 1,
+            pace: Pace::Lockstep,
+            epoch_s: DEFAULT_EPOCH_S,
+            lockstep_timeout: Duration::from_secs(10),
+            discovery_timeout: Duration::from_secs(30),
+            history_depth: 100,
+            node_name: "engine_cycle_publisher".into(),
+        }
+    }
+}
+
+/// Number of samples of a run: `cycles * 720 / resolution + 1`.
+pub fn sample_count(resolution_deg: f64, cycles: u32) -> u64 {
+    (720.0 / resolution_deg).round() as u64 * cycles as u64 + 1
+}
+
+/// Nanoseconds of sample `k` since the epoch.
+pub fn sample_nanos(cycle: &EngineCycle, resolution_deg: f64, k: u64) -> i64 {
+    let dt = resolution_deg.to_radians() / cycle.omega_rad_per_s();
+    (k as f64 * dt * 1e9).round() as i64
+}
+
+/// The model input of sample `k` exactly as the node builds it from the two messages: what a
+/// direct [`crate::run::simulation::Simulation`] run must be fed to reproduce the node.
+pub fn reference_sample(cycle: &EngineCycle, resolution_deg: f64, k: u64) -> InputSample {
+    to_input(&cycle.sample(nanos_to_s(sample_nanos(cycle, resolution_deg, k))))
+}
+
+/// The two messages of sample `k`, stamped `epoch_s + t_k`.
+pub fn messages(
+    cycle: &EngineCycle,
+    resolution_deg: f64,
+    epoch_s: i32,
+    k: u64,
+) -> (CylinderPressure, PistonKinematics) {
+    let n = sample_nanos(cycle, resolution_deg, k);
+    let s = cycle.sample(nanos_to_s(n));
+    let stamp = Time::from_nanos(i64::from(epoch_s) * 1_000_000_000 + n).unwrap_or_default();
+    let header = Header::new(stamp, "");
+    (
+        CylinderPressure {
+            header: header.clone(),
+            crank_angle: s.crank_angle_rad,
+            pressure: s.cylinder_pressure_pa,
+        },
+        PistonKinematics {
+            header,
+            crank_angle: s.crank_angle_rad,
+            engine_speed: s.engine_speed_rad_per_s,
+            position: s.piston.position_m,
+            velocity: s.piston.velocity_m_per_s,
+            acceleration: s.piston.acceleration_m_per_s2,
+            tilt: 0.0,
+        },
+    )
+}
+
+/// What a publisher run did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PublishSummary {
+    /// Samples sent (each as both messages).
+    pub samples_sent: u64,
+    /// Lockstep: samples whose node output did not arrive in time.
+    pub lockstep_timeouts: u64,
+    /// Publishes that failed.
+    pub publish_failures: u64,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+}
+
+/// Errors of the publisher.
+#[derive(Debug, thiserror::Error)]
+pub enum PublisherError {
+    /// Bad options.
+    #[error("{0}")]
+    Options(String),
+    /// DDS or ros2-client.
+    #[error("DDS: {0}")]
+    Dds(String),
+    /// Nobody subscribed in time.
+    #[error("no subscriber for {0} within the discovery timeout")]
+    NoSubscriber(String),
+}
+
+fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> PublisherError + '_ {
+    move |e| PublisherError::Dds(format!("{what}: {e:?}"))
+}
+
+/// Publishes the run on `ctx` with `resolver`'s namespace and remaps.
+pub async fn run(
+    ctx: &Context,
+    resolver: &NameResolver,
+    cycle: &EngineCycle,
+    opts: &PublisherOptions,
+) -> Result<PublishSummary, PublisherError> {
+    if !(opts.resolution_deg.is_finite() && opts.resolution_deg > 0.0) {
+        return Err(PublisherError::Options(format!(
+            "--resolution-deg {} must be positive",
+            opts.resolution_deg
+        )));
+    }
+    let started = Instant::now();
+    let qos = reliable_qos(opts.history_depth);
+    let name = |rel: &str| -> Result<Name, PublisherError> {
+        let full = resolver
+            .try_resolve_topic(rel)
+            .map_err(|e| PublisherError::Options(e.to_string()))?;
+        Name::parse(&full).map_err(dds(rel))
+    };
+    let node_name =
+        NodeName::new(resolver.namespace(), &opts.node_name).map_err(dds("node name"))?;
+    let mut node = ctx
+        .new_node(
+            node_name,
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .map_err(dds("node"))?;
+    let p_topic = node
+        .create_topic(
+            &name(topics::CYLINDER_PRESSURE)?,
+            CylinderPressure::type_name(),
+            &qos,
+        )
+        .map_err(dds("topic"))?;
+    let k_topic = node
+        .create_topic(
+            &name(topics::PISTON_KINEMATICS)?,
+            PistonKinematics::type_name(),
+            &qos,
+        )
+        .map_err(dds("topic"))?;
+    let p_pub = node
+        .create_publisher::<CylinderPressure>(&p_topic, Some(qos.clone()))
+        .map_err(dds("publisher"))?;
+    let k_pub = node
+        .create_publisher::<PistonKinematics>(&k_topic, Some(qos.clone()))
+        .map_err(dds("publisher"))?;
+    let rs_sub = if opts.pace == Pace::Lockstep {
+        let t = node
+            .create_topic(&name(topics::RING_STATES)?, RingStates::type_name(), &qos)
+            .map_err(dds("topic"))?;
+        Some(
+            node.create_subscription::<RingStates>(&t, Some(qos.clone()))
+                .map_err(dds("subscription"))?,
+        )
+    } else {
+        None
+    };
+    let spin = tokio::spawn(node.spinner().map_err(dds("spinner"))?.spin());
+
+    // Wait for the node: both inputs subscribed and (lockstep) its output matched.
+    let discovered = async {
+        p_pub.wait_for_subscription(&node).await;
+        k_pub.wait_for_subscription(&node).await;
+        if let Some(s) = &rs_sub {
+            s.wait_for_publisher(&node).await;
+        }
+    };
+    if tokio::time::timeout(opts.discovery_timeout, discovered)
+        .await
+        .is_err()
+    {
+        spin.abort();
+        return Err(PublisherError::NoSubscriber(
+            resolver.resolve_topic(topics::CYLINDER_PRESSURE),
+        ));
+    }
+    // Matching is seen from the writer side first; give the readers a moment to match too.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+
+    let mut summary = PublishSummary::default();
+    let mut rs_stream = rs_sub.as_ref().map(|s| Box::pin(s.async_stream()));
+    let n = sample_count(opts.resolution_deg, opts.cycles);
+    let wall0 = Instant::now();
+    for k in 0..n {
+        let (p, kin) = messages(cycle, opts.resolution_deg, opts.epoch_s, k);
+        let stamp = p.header.stamp;
+        if opts.pace == Pace::Realtime {
+            let due = wall0
+                + Duration::from_nanos(sample_nanos(cycle, opts.resolution_deg, k).max(0) as u64);
+            tokio::time::sleep_until(due.into()).await;
+        }
+        if p_pub.async_publish(p).await.is_err() {
+            summary.publish_failures += 1;
+        }
+        if k_pub.async_publish(kin).await.is_err() {
+            summary.publish_failures += 1;
+        }
+        summary.samples_sent += 1;
+        if let Some(stream) = rs_stream.as_mut() {
+            let wait = async {
+                while let Some(m) = stream.next().await {
+                    if let Ok((rs, _)) = m {
+                        if rs.header.stamp == stamp {
+                            return true;
+                        }
+                    }
+                }
+                false
+            };
+            match tokio::time::timeout(opts.lockstep_timeout, wait).await {
+                Ok(true) => {}
+                _ => {
+                    summary.lockstep_timeouts += 1;
+                    eprintln!(
+                        "engine-cycle-publisher: no ring_states for stamp {}.{:09} within {:?}",
+                        stamp.sec, stamp.nanosec, opts.lockstep_timeout
+                    );
+                }
+            }
+        }
+    }
+    // Let reliable delivery finish before the writers go away.
+    if opts.pace != Pace::Lockstep {
+        tokio::time::sleep(Duration::from_millis(500)).await;
+    }
+    summary.wall_time_s = started.elapsed().as_secs_f64();
+    drop(rs_stream);
+    drop(rs_sub);
+    drop(p_pub);
+    drop(k_pub);
+    drop(node);
+    spin.abort();
+    Ok(summary)
+}
