@@ -312,7 +312,12 @@ impl NodeCore {
         self.counters.pressure_received += 1;
         let stamp = m.header.stamp;
         if let Some((reason, d)) = self.check_pressure(&m) {
-            self.rejected_stamps.insert(stamp.to_nanos(), ());
+            // The sample is rejected as a whole: its partner (pending or still to come) is
+            // dropped without a diagnostic of its own.
+            let n = stamp.to_nanos();
+            if take_nearest(&mut self.pending_k, n, tolerance_nanos(&self.settings)).is_none() {
+                self.rejected_stamps.insert(n, ());
+            }
             return vec![self.reject(reason, stamp, "cylinder_pressure", d)];
         }
         let n = stamp.to_nanos();
@@ -340,7 +345,10 @@ impl NodeCore {
         self.counters.kinematics_received += 1;
         let stamp = m.header.stamp;
         if let Some((reason, d)) = self.check_kinematics(&m) {
-            self.rejected_stamps.insert(stamp.to_nanos(), ());
+            let n = stamp.to_nanos();
+            if take_nearest(&mut self.pending_p, n, tolerance_nanos(&self.settings)).is_none() {
+                self.rejected_stamps.insert(n, ());
+            }
             return vec![self.reject(reason, stamp, "piston_kinematics", d)];
         }
         let n = stamp.to_nanos();

@@ -1,0 +1,80 @@
+//! Shared helpers of the node tests: the test configuration (HD baseline at 6 cells), unique
+//! DDS domain ids, and comparisons.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU16, Ordering};
+
+use ringpack::io::config::Config;
+use ringpack::io::trace::load_engine_cycle;
+use ringpack::physics::engine::EngineCycle;
+use serde_yaml_ng::Value;
+
+/// The repository's default configuration.
+pub fn config_path() -> PathBuf {
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/config/hd_diesel_baseline.yaml"
+    ))
+}
+
+/// The default configuration at 6 cells per flank (fast in tests).
+pub fn config() -> Config {
+    Config::load_layered(
+        &[config_path()],
+        &[("solver.cells_per_flank".to_string(), Value::from(6))],
+        "ringpack",
+    )
+    .expect("default config")
+}
+
+/// The engine cycle of [`config`].
+pub fn cycle(cfg: &Config) -> EngineCycle {
+    load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle")
+}
+
+static COUNTER: AtomicU16 = AtomicU16::new(0);
+
+/// A DDS domain id unique per test in this process and unlikely to collide with other test
+/// processes: 120 + (pid * 7 + counter) mod 100.
+pub fn domain() -> u16 {
+    let c = COUNTER.fetch_add(1, Ordering::SeqCst);
+    120 + ((std::process::id() as u16)
+        .wrapping_mul(7)
+        .wrapping_add(c * 13))
+        % 100
+}
+
+/// Maximum relative difference between every number of two JSON-serialisable values (which
+/// must have the same shape); `None` if the shapes or non-numbers differ.
+pub fn max_rel_diff<T: serde::Serialize>(a: &T, b: &T) -> Option<f64> {
+    fn walk(a: &serde_json::Value, b: &serde_json::Value, m: &mut f64) -> bool {
+        use serde_json::Value as V;
+        match (a, b) {
+            (V::Number(x), V::Number(y)) => {
+                let (x, y) = (
+                    x.as_f64().unwrap_or(f64::NAN),
+                    y.as_f64().unwrap_or(f64::NAN),
+                );
+                let d = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+                if x != y {
+                    *m = m.max(d);
+                }
+                true
+            }
+            (V::Array(x), V::Array(y)) => {
+                x.len() == y.len() && x.iter().zip(y).all(|(x, y)| walk(x, y, m))
+            }
+            (V::Object(x), V::Object(y)) => {
+                x.len() == y.len()
+                    && x.iter()
+                        .all(|(k, v)| y.get(k).is_some_and(|w| walk(v, w, m)))
+            }
+            (x, y) => x == y,
+        }
+    }
+    let a = serde_json::to_value(a).ok()?;
+    let b = serde_json::to_value(b).ok()?;
+    let mut m = 0.0;
+    walk(&a, &b, &mut m).then_some(m)
+}
