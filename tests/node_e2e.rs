@@ -113,7 +113,11 @@ impl Listener {
 }
 
 /// Takes `n` messages from `sub`, or what came within `wait` after the last one.
-async fn collect<M: 'static>(sub: &Subscription<M>, n: usize, wait: Duration) -> Vec<M> {
+async fn collect<M: serde::de::DeserializeOwned + 'static>(
+    sub: &Subscription<M>,
+    n: usize,
+    wait: Duration,
+) -> Vec<M> {
     let mut got = Vec::new();
     let mut s = Box::pin(sub.async_stream());
     while got.len() < n {
@@ -180,16 +184,12 @@ async fn lockstep_outputs_equal_a_direct_simulation() {
     });
     let driver = async {
         // Our subscriptions must be matched before the first output.
-        for s in [
-            rs.wait_for_publisher(&l.node),
-            lp.wait_for_publisher(&l.node),
-            gf.wait_for_publisher(&l.node),
-            of.wait_for_publisher(&l.node),
-            fp.wait_for_publisher(&l.node),
-            pf.wait_for_publisher(&l.node),
-        ] {
-            s.await;
-        }
+        rs.wait_for_publisher(&l.node).await;
+        lp.wait_for_publisher(&l.node).await;
+        gf.wait_for_publisher(&l.node).await;
+        of.wait_for_publisher(&l.node).await;
+        fp.wait_for_publisher(&l.node).await;
+        pf.wait_for_publisher(&l.node).await;
         let opts = PublisherOptions {
             resolution_deg: RES,
             cycles: 1,
@@ -197,8 +197,9 @@ async fn lockstep_outputs_equal_a_direct_simulation() {
             ..Default::default()
         };
         let w = Duration::from_secs(10);
+        let root_resolver = resolver("/");
         let (sent, a, b, c, d, e, f) = futures::join!(
-            publisher::run(&pub_ctx, &resolver("/"), &cycle, &opts),
+            publisher::run(&pub_ctx, &root_resolver, &cycle, &opts),
             collect(&rs, n, w),
             collect(&lp, n, w),
             collect(&gf, n, w),
@@ -286,6 +287,7 @@ async fn namespaces_and_remaps() {
     let ctx1 = ok("ctx", make_loopback_context(domain));
     let ctx3 = ok("ctx", make_loopback_context(domain));
     let pctx = ok("ctx", make_loopback_context(domain));
+    let pctx3 = ok("ctx", make_loopback_context(domain));
     let sctx = ok("ctx", make_loopback_context(domain));
     let s1 = setup(&["-r", "__ns:=/cyl1"]);
     let s3 = setup(&[
@@ -324,9 +326,10 @@ async fn namespaces_and_remaps() {
             ..opts.clone()
         };
         let w = Duration::from_secs(10);
+        let (res1, res3) = (resolver("/cyl1"), resolver("/cyl3"));
         let (p1, p3, a, b, c) = futures::join!(
-            publisher::run(&pctx, &resolver("/cyl1"), &cycle, &opts1),
-            publisher::run(&pctx, &resolver("/cyl3"), &cycle, &opts),
+            publisher::run(&pctx, &res1, &cycle, &opts1),
+            publisher::run(&pctx3, &res3, &cycle, &opts),
             collect(&rs1, n, w),
             collect(&rs3, n, w),
             collect(&bb3, n, w),
@@ -400,6 +403,7 @@ async fn reservoir_change_through_the_parameter_service() {
     let m = l.publisher::<PistonKinematics>("/param_test/engine/piston_kinematics");
     let rs = l.sub::<RingStates>("/param_test/ringpack/ring_states");
     let diag = l.sub::<DiagnosticArray>("/diagnostics");
+    let oil = l.sub::<OilFlows>("/param_test/ringpack/oil_flows");
     let srv_qos = ros2_client::QosProfile::publisher_default()
         .history(ros2_client::qos::History::KeepLast { depth: 1 });
     let client = ok(
@@ -419,7 +423,7 @@ async fn reservoir_change_through_the_parameter_service() {
     let node_fut = run(&nctx, setup, async {
         let _ = stop_rx.await;
     });
-    let new_tod = 60e-6;
+    let new_bod = 60e-6;
     let driver = async {
         p.wait_for_subscription(&l.node).await;
         m.wait_for_subscription(&l.node).await;
@@ -441,8 +445,8 @@ async fn reservoir_change_through_the_parameter_service() {
             "set_parameters",
             client
                 .async_call_service(set(
-                    "rings.top.reservoirs.tod_m",
-                    ParameterValue::Double(new_tod),
+                    "rings.top.reservoirs.bod_m",
+                    ParameterValue::Double(new_bod),
                 ))
                 .await,
         );
@@ -458,10 +462,11 @@ async fn reservoir_change_through_the_parameter_service() {
             got.push(step(&p, &m, &mut stream, messages(&cycle, res, 1000, k)).await);
         }
         let diags = collect(&diag, 1000, Duration::from_millis(300)).await;
+        let oil = collect(&oil, 8, Duration::from_secs(2)).await;
         let _ = stop_tx.send(());
-        (got, ok_resp, refused, diags)
+        (got, ok_resp, refused, diags, oil)
     };
-    let (summary, (got, ok_resp, refused, diags)) =
+    let (summary, (got, ok_resp, refused, diags, oil)) =
         match tokio::time::timeout(TIMEOUT, async { futures::join!(node_fut, driver) }).await {
             Ok(x) => x,
             Err(_) => panic!("parameter test did not finish within {TIMEOUT:?}"),
@@ -480,24 +485,26 @@ async fn reservoir_change_through_the_parameter_service() {
             .flat_map(|d| &d.status)
             .any(|s| s.level == DiagnosticStatus::OK
                 && s.message.contains("parameter_change")
-                && s.message.contains("rings.top.reservoirs.tod_m")),
+                && s.message.contains("rings.top.reservoirs.bod_m")),
         "{diags:#?}"
     );
     // Reference: the same samples with the reservoir changed after sample 3.
+    assert_eq!(oil.len(), got.len());
     let mut sim = Simulation::new(cfg.ring_pack.clone(), &cfg.solver);
     let mut unchanged = Simulation::new(cfg.ring_pack.clone(), &cfg.solver);
     let mut differs = false;
     for (k, r) in got.iter().enumerate() {
         if k == 4 {
-            sim.pack.reservoirs[0].tod_m = new_tod;
+            sim.pack.reservoirs[0].bod_m = new_bod;
         }
         let s = reference_sample(&cycle, res, k as u64);
         let adv = ok("step", sim.advance_to(s));
         let o = outputs::build(&sim, &adv.observation, &s, r.header.stamp, false);
         assert_close(&format!("ring_states {k}"), r, &o.ring_states);
+        assert_close(&format!("oil_flows {k}"), &oil[k], &o.oil_flows);
         let adv_u = ok("step", unchanged.advance_to(s));
         let u = outputs::build(&unchanged, &adv_u.observation, &s, r.header.stamp, false);
-        if common::max_rel_diff(r, &u.ring_states).is_some_and(|d| d > 1e-9) {
+        if common::max_rel_diff(&oil[k], &u.oil_flows).is_some_and(|d| d > 1e-9) {
             differs = true;
             assert!(k >= 4, "sample {k} differs before the change");
         }
