@@ -25,6 +25,7 @@ use ros2_client::{Context, Name, NodeName, NodeOptions};
 use crate::physics::engine::EngineCycle;
 use crate::ros::args::NameResolver;
 use crate::ros::msgs::builtin_interfaces::Time;
+use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::ros::msgs::std_msgs::Header;
 use crate::ros::msgs::{CylinderPressure, PistonKinematics, RingStates, RosMessage};
 use crate::ros::node::core::nanos_to_s;
@@ -138,6 +139,8 @@ pub struct PublishSummary {
     pub lockstep_timeouts: u64,
     /// Publishes that failed.
     pub publish_failures: u64,
+    /// Lockstep: samples the node rejected (seen on `/diagnostics`).
+    pub rejected_by_node: u64,
     /// Wall time, s.
     pub wall_time_s: f64,
 }
@@ -222,6 +225,23 @@ pub async fn run(
     } else {
         None
     };
+    // Lockstep also listens to /diagnostics: a sample the node rejected has no outputs, and
+    // its rejection releases the next sample at once instead of after the timeout.
+    let diag_sub = if opts.pace == Pace::Lockstep {
+        let t = node
+            .create_topic(
+                &name(topics::DIAGNOSTICS)?,
+                DiagnosticArray::type_name(),
+                &qos,
+            )
+            .map_err(dds("topic"))?;
+        Some(
+            node.create_subscription::<DiagnosticArray>(&t, Some(qos.clone()))
+                .map_err(dds("subscription"))?,
+        )
+    } else {
+        None
+    };
     let spin = tokio::spawn(node.spinner().map_err(dds("spinner"))?.spin());
 
     // Wait for the node: both inputs subscribed and (lockstep) its output matched.
@@ -246,6 +266,7 @@ pub async fn run(
 
     let mut summary = PublishSummary::default();
     let mut rs_stream = rs_sub.as_ref().map(|s| Box::pin(s.async_stream()));
+    let mut diag_stream = diag_sub.as_ref().map(|s| Box::pin(s.async_stream()));
     let n = sample_count(opts.resolution_deg, opts.cycles);
     let wall0 = Instant::now();
     for k in 0..n {
@@ -263,19 +284,35 @@ pub async fn run(
             summary.publish_failures += 1;
         }
         summary.samples_sent += 1;
-        if let Some(stream) = rs_stream.as_mut() {
+        if let (Some(stream), Some(diags)) = (rs_stream.as_mut(), diag_stream.as_mut()) {
             let wait = async {
-                while let Some(m) = stream.next().await {
-                    if let Ok((rs, _)) = m {
-                        if rs.header.stamp == stamp {
-                            return true;
-                        }
+                loop {
+                    tokio::select! {
+                        m = stream.next() => match m {
+                            Some(Ok((rs, _))) if rs.header.stamp == stamp => return Ok(()),
+                            Some(_) => {}
+                            None => return Err(false),
+                        },
+                        d = diags.next() => match d {
+                            Some(Ok((d, _))) if d.header.stamp == stamp
+                                && d.status.iter().any(|s| s.values.iter().any(|kv| {
+                                    kv.key == "rejected" && kv.value == "true"
+                                })) => return Err(true),
+                            Some(_) => {}
+                            None => return Err(false),
+                        },
                     }
                 }
-                false
             };
             match tokio::time::timeout(opts.lockstep_timeout, wait).await {
-                Ok(true) => {}
+                Ok(Ok(())) => {}
+                Ok(Err(true)) => {
+                    summary.rejected_by_node += 1;
+                    eprintln!(
+                        "engine-cycle-publisher: the node rejected the sample at stamp {}.{:09}",
+                        stamp.sec, stamp.nanosec
+                    );
+                }
                 _ => {
                     summary.lockstep_timeouts += 1;
                     eprintln!(
@@ -292,6 +329,8 @@ pub async fn run(
     }
     summary.wall_time_s = started.elapsed().as_secs_f64();
     drop(rs_stream);
+    drop(diag_stream);
+    drop(diag_sub);
     drop(rs_sub);
     drop(p_pub);
     drop(k_pub);
