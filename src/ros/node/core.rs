@@ -593,7 +593,8 @@ impl NodeCore {
                 });
                 self.counters.model_steps += adv.steps;
                 let every = self.settings.profile_every_n;
-                let with_profiles = every > 0 && self.counters.processed % every as u64 == 0;
+                let with_profiles =
+                    every > 0 && self.counters.processed.is_multiple_of(every as u64);
                 self.counters.processed += 1;
                 let out =
                     outputs::build(&self.sim, &adv.observation, &sample, stamp, with_profiles);
