@@ -4,10 +4,18 @@
 use super::simulation::{Advance, InputSample, SimError, Simulation};
 use crate::physics::engine::{CycleSample, EngineCycle};
 
-/// The input sample at crank-angle index `k` (0 at the cycle's start angle).
-pub fn input_sample(cycle: &EngineCycle, interval_deg: f64, k: u64) -> InputSample {
+/// The instant of sample `k`, ns since the start: `k` intervals of `interval_deg` at the
+/// cycle's speed, rounded to whole nanoseconds (what a ROS stamp carries).
+pub fn sample_nanos(cycle: &EngineCycle, interval_deg: f64, k: u64) -> i64 {
     let dt = interval_deg.to_radians() / cycle.omega_rad_per_s();
-    to_input(&cycle.sample(k as f64 * dt))
+    (k as f64 * dt * 1e9).round() as i64
+}
+
+/// The input sample at crank-angle index `k` (0 at the cycle's start angle), at the
+/// nanosecond instant of [`sample_nanos`]: the scripted publisher stamps its messages
+/// with the same instants, so `ringpack simulate` and the node see identical inputs.
+pub fn input_sample(cycle: &EngineCycle, interval_deg: f64, k: u64) -> InputSample {
+    to_input(&cycle.sample(sample_nanos(cycle, interval_deg, k) as f64 * 1e-9))
 }
 
 /// An engine-cycle sample as a model input.
