@@ -139,7 +139,9 @@ fn simulate_writes_timeseries_profiles_and_summary() {
         .split(',')
         .map(|c| c.parse().unwrap_or(f64::NAN))
         .collect();
-    assert!((last[0] - 720.0).abs() < 1e-6, "last angle {}", last[0]);
+    // sample instants are whole nanoseconds (as the node's stamps): 1 ns is 1.1e-5 deg
+    // at 1800 rpm
+    assert!((last[0] - 720.0).abs() < 2e-5, "last angle {}", last[0]);
 
     // profiles: every configured angle, every ring and flank, every cell
     let prof = std::fs::read_to_string(out.join("profiles.csv")).expect("profiles.csv");
