@@ -499,6 +499,27 @@ impl<'a> StepSystem<'a> {
         self.bc = bc;
     }
 
+    /// What the loads on ring `i` depend on, read out of state `y`.
+    fn ring_inputs<'y>(&self, y: &'y [f64], i: usize) -> RingInputs<'y> {
+        let pack = self.pack;
+        let l = &pack.layout;
+        let g = &pack.rings[i];
+        RingInputs {
+            lift_m: y[l.lift(i)],
+            twist_rad: y[l.twist(i)],
+            p_above: pack.region_pressure(y, l.region_above(i), &self.bc),
+            p_groove: pack.region_pressure(y, l.groove_region(i), &self.bc),
+            p_below: pack.region_pressure(y, l.region_below(i), &self.bc),
+            piston_velocity_m_per_s: self.bc.piston_velocity_m_per_s,
+            piston_acceleration_m_per_s2: self.bc.piston_acceleration_m_per_s2,
+            p_upper: &y[l.cell_pressure(i, Side::Upper, 0)
+                ..=l.cell_pressure(i, Side::Upper, g.upper.cells() - 1)],
+            p_lower: &y[l.cell_pressure(i, Side::Lower, 0)
+                ..=l.cell_pressure(i, Side::Lower, g.lower.cells() - 1)],
+            stride: 2,
+        }
+    }
+
     /// Evaluate every element's flux and load terms at `y` into the scratch.
     fn evaluate_elements(&mut self, y: &[f64]) {
         let pack = self.pack;
@@ -599,21 +620,7 @@ impl<'a> StepSystem<'a> {
             }
             // ---- ring dynamics (eqs. 2.20e-h)
             let (z, a) = (y[z_col], y[a_col]);
-            let inputs = RingInputs {
-                lift_m: z,
-                twist_rad: a,
-                p_above: pack.region_pressure(y, l.region_above(i), &self.bc),
-                p_groove: y[groove_col],
-                p_below: pack.region_pressure(y, l.region_below(i), &self.bc),
-                piston_velocity_m_per_s: self.bc.piston_velocity_m_per_s,
-                piston_acceleration_m_per_s2: self.bc.piston_acceleration_m_per_s2,
-                p_upper: &y[l.cell_pressure(i, Side::Upper, 0)
-                    ..=l.cell_pressure(i, Side::Upper, g.upper.cells() - 1)],
-                p_lower: &y[l.cell_pressure(i, Side::Lower, 0)
-                    ..=l.cell_pressure(i, Side::Lower, g.lower.cells() - 1)],
-                stride: 2,
-            };
-            let (loads, d) = ring_loads(g, &pack.params.contact, &inputs);
+            let (loads, d) = ring_loads(g, &pack.params.contact, &self.ring_inputs(y, i));
             self.scratch[i].loads = loads;
             let (v_col, w_col) = (l.lift_rate(i), l.twist_rate(i));
             let (v, w) = (y[v_col], y[w_col]);
@@ -780,21 +787,7 @@ impl<'a> StepSystem<'a> {
         for i in 0..l.n_rings {
             let g = &pack.rings[i];
             let (z, a) = (y[l.lift(i)], y[l.twist(i)]);
-            let inputs = RingInputs {
-                lift_m: z,
-                twist_rad: a,
-                p_above: pack.region_pressure(y, l.region_above(i), &self.bc),
-                p_groove: y[l.region(2 * i)],
-                p_below: pack.region_pressure(y, l.region_below(i), &self.bc),
-                piston_velocity_m_per_s: self.bc.piston_velocity_m_per_s,
-                piston_acceleration_m_per_s2: self.bc.piston_acceleration_m_per_s2,
-                p_upper: &y[l.cell_pressure(i, Side::Upper, 0)
-                    ..=l.cell_pressure(i, Side::Upper, g.upper.cells() - 1)],
-                p_lower: &y[l.cell_pressure(i, Side::Lower, 0)
-                    ..=l.cell_pressure(i, Side::Lower, g.lower.cells() - 1)],
-                stride: 2,
-            };
-            let (loads, _) = ring_loads(g, &pack.params.contact, &inputs);
+            let (loads, _) = ring_loads(g, &pack.params.contact, &self.ring_inputs(y, i));
             let sc = &self.scratch[i];
             let nu = g.upper.cells();
             let nl = g.lower.cells();
