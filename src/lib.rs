@@ -15,8 +15,7 @@
 //! - [`cli`]: the `ringpack` command line.
 //! - [`ros`]: the ROS 2 messages, command line, loopback DDS contexts, the node and the
 //!   scripted engine-cycle publisher.
-//! - [`ros`]: the ROS 2 face: message types, `--ros-args`, loopback-only DDS contexts.
-
+//!
 //! # Example
 //!
 //! Step the built-in heavy-duty-diesel-like pack through a few input samples, as the
