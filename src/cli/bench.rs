@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use clap::Args;
 
 use super::{samples_per_cycle, CliError, Model, ModelArgs};
-use crate::numerics::newton::NewtonStats;
+use crate::numerics::newton::{LinearSolverKind, NewtonStats};
 use crate::numerics::stepper::StepStats;
 use crate::run::offline::run_samples;
 use crate::run::simulation::Simulation;
@@ -25,6 +25,33 @@ pub struct BenchArgs {
     /// Warm-up cycles (not timed: the start-up transient is not periodic).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub warmup: u32,
+    /// Linear solver: `auto` (the bordered block-band solver) or `sparse-lu` (faer's
+    /// general sparse LU), to compare the two.
+    #[arg(long, value_name = "KIND", default_value = "auto", value_parser = ["auto", "sparse-lu"])]
+    pub linear_solver: String,
+    /// Start every Newton solve from the last state instead of the extrapolation of the
+    /// last two (to measure what the extrapolation saves).
+    #[arg(long)]
+    pub no_extrapolation: bool,
+}
+
+/// Solver choices `ringpack bench` can compare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BenchOptions {
+    /// The linear solver.
+    pub linear_solver: LinearSolverKind,
+    /// Whether Newton starts from the extrapolated state.
+    pub extrapolate: bool,
+}
+
+impl Default for BenchOptions {
+    /// What `ringpack simulate` and the node use.
+    fn default() -> Self {
+        Self {
+            linear_solver: LinearSolverKind::Auto,
+            extrapolate: true,
+        }
+    }
 }
 
 /// What the timed cycles cost.
@@ -40,6 +67,8 @@ pub struct BenchReport {
     pub steps: StepStats,
     /// Newton counters and timings over the timed cycles.
     pub newton: NewtonStats,
+    /// The linear solver that was used.
+    pub linear_solver: &'static str,
 }
 
 fn newton_delta(a: &NewtonStats, b: &NewtonStats) -> NewtonStats {
@@ -56,10 +85,17 @@ fn newton_delta(a: &NewtonStats, b: &NewtonStats) -> NewtonStats {
 }
 
 /// Run `warmup` untimed and then `cycles` timed cycles of `model`.
-pub fn bench(model: &Model, warmup: u32, cycles: u32) -> Result<BenchReport, CliError> {
+pub fn bench(
+    model: &Model,
+    warmup: u32,
+    cycles: u32,
+    options: BenchOptions,
+) -> Result<BenchReport, CliError> {
     let interval = model.config.output.input_interval_deg;
     let per_cycle = samples_per_cycle(interval);
     let mut sim = Simulation::new(model.config.ring_pack.clone(), &model.config.solver);
+    sim.stepper.newton.settings.linear_solver = options.linear_solver;
+    sim.stepper.extrapolate = options.extrapolate;
     let fail = |sim: &Simulation, source| CliError::Simulation {
         crank_angle_deg: sim
             .last_sample()
@@ -99,6 +135,7 @@ pub fn bench(model: &Model, warmup: u32, cycles: u32) -> Result<BenchReport, Cli
             rejected: sim.stepper.stats.rejected - steps0.rejected,
         },
         newton: newton_delta(&sim.stepper.newton.stats, &newton0),
+        linear_solver: sim.stepper.newton.linear_solver_name().unwrap_or("none"),
     })
 }
 
@@ -117,6 +154,7 @@ impl BenchReport {
         let pct = |x: f64| 100.0 * x / step;
         let us = |x: f64| x * 1e6;
         let mut s = String::new();
+        s += &format!("linear solver              {}\n", self.linear_solver);
         s += &format!("seconds per cycle          {:.3}\n", self.wall_s / cycles);
         s += &format!(
             "steps per cycle            {:.0} ({:.0} rejected)\n",
@@ -169,7 +207,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         args.warmup,
         args.cycles
     );
-    let report = bench(&model, args.warmup, args.cycles)?;
+    let options = BenchOptions {
+        linear_solver: if args.linear_solver == "sparse-lu" {
+            LinearSolverKind::SparseLu
+        } else {
+            LinearSolverKind::Auto
+        },
+        extrapolate: !args.no_extrapolation,
+    };
+    let report = bench(&model, args.warmup, args.cycles, options)?;
     print!("{}", report.render());
     Ok(())
 }
