@@ -364,6 +364,20 @@ async fn main() -> ExitCode {
             last.hwm_kb
         );
     }
+    let half = r.memory.last().map_or(0, |m| m.cycle / 2);
+    let late: Vec<u64> = r
+        .memory
+        .iter()
+        .filter(|m| half > 0 && m.cycle >= half)
+        .map(|m| m.rss_kb)
+        .collect();
+    if let (Some(lo), Some(hi)) = (late.iter().min(), late.iter().max()) {
+        println!(
+            "  memory plateau  VmRSS {lo}..{hi} kB over cycles {half}..{} ({} readings)",
+            half * 2,
+            late.len()
+        );
+    }
     match node_summary {
         Ok(s) => println!("{s}"),
         Err(e) => eprintln!("ringpack-node-bench: node: {e}"),
