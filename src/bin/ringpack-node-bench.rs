@@ -374,7 +374,7 @@ async fn main() -> ExitCode {
     if let (Some(lo), Some(hi)) = (late.iter().min(), late.iter().max()) {
         println!(
             "  memory plateau  VmRSS {lo}..{hi} kB over cycles {half}..{} ({} readings)",
-            half * 2,
+            r.memory.last().map_or(0, |m| m.cycle),
             late.len()
         );
     }
