@@ -1,5 +1,6 @@
 //! The `ringpack` command line: `simulate` (an offline run writing time series, flank
-//! profiles and a summary) and `bench` (seconds per cycle and the cost split of a step).
+//! profiles and a summary), `plot` (figures of a `simulate` output directory) and
+//! `bench` (seconds per cycle and the cost split of a step).
 //!
 //! Every failure (configuration, trace, solver, output) is a [`CliError`]; the binary
 //! prints it and exits with code 2 ([`EXIT_FAILURE`]). Usage errors exit with code 2 too
@@ -12,11 +13,13 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::io::config::{parse_override, Config, ConfigError, DEFAULT_NODE_NAME};
 use crate::io::output::OutputError;
+use crate::io::read_output::ReadError;
 use crate::io::trace::{load_engine_cycle, TraceError};
 use crate::physics::engine::EngineCycle;
 use crate::run::simulation::SimError;
 
 pub mod bench;
+pub mod plot;
 pub mod simulate;
 
 /// Exit code of every failure.
@@ -45,6 +48,10 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Time whole cycles after warm-up and print the cost split of one step.
     Bench(bench::BenchArgs),
+    /// Draw the figures of a `simulate` output directory (PNG and SVG): ring lift and
+    /// twist, flank clearances and oil films, flank pressures, force and moment
+    /// balances, region pressures, accumulated reservoir oil.
+    Plot(plot::PlotArgs),
 }
 
 /// Options shared by the subcommands: which model to run.
@@ -90,6 +97,12 @@ pub enum CliError {
         /// Underlying error.
         source: std::io::Error,
     },
+    /// A `simulate` output file could not be read.
+    #[error("{0}")]
+    Read(#[from] ReadError),
+    /// A figure could not be drawn or written.
+    #[error("{0}")]
+    Plot(String),
     /// A command-line value is out of range.
     #[error("{0}")]
     Usage(String),
@@ -149,6 +162,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Plot(args) => plot::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,4 +2,5 @@
 
 pub mod config;
 pub mod output;
+pub mod read_output;
 pub mod trace;

@@ -1,0 +1,729 @@
+//! `ringpack plot`: figures of a `ringpack simulate` output directory, each written as
+//! PNG and SVG.
+//!
+//! The figures are built in two steps: [`build_figures`] turns the files read by
+//! [`crate::io::read_output`] into [`Figure`]s (data in engineers' units: crank angle in
+//! deg, µm, mrad, bar, mm, N/mm, N·mm/mm, mg), and [`render`] draws a figure with
+//! `plotters` onto any backend. Text needs a TrueType font, found at run time
+//! ([`find_font`]): `RINGPACK_FONT` if set, else DejaVu Sans or Liberation Sans at their
+//! usual Debian paths (package `fonts-dejavu-core`).
+//!
+//! Files, per ring `ring<i>_<name>_` (prefix of its `timeseries.csv` columns):
+//! `lift_twist`, `flank_clearance_film`, `flank_pressure`, `forces`, `moments`,
+//! `oil_accumulated`; for the pack: `region_pressures` and `region_pressures_log`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use clap::Args;
+use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::CliError;
+use crate::io::read_output::{read_simulate_output, ProfileCell, SimulateOutput, TimeSeries};
+
+/// Options of `ringpack plot`.
+#[derive(Debug, Clone, Args)]
+pub struct PlotArgs {
+    /// A `ringpack simulate` output directory (timeseries.csv, profiles.csv, summary.json).
+    #[arg(long, value_name = "DIR")]
+    pub input: PathBuf,
+    /// Directory for the figures (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "figures/")]
+    pub out: PathBuf,
+    /// Cycle to plot, as numbered in the `cycle` column of timeseries.csv (0-based);
+    /// default: the last complete cycle.
+    #[arg(long, value_name = "N")]
+    pub cycle: Option<i64>,
+}
+
+/// Image size of every figure, pixels (PNG) or SVG user units.
+pub const FIGURE_SIZE: (u32, u32) = (1200, 800);
+
+/// Candidate font files, tried in order after `RINGPACK_FONT`.
+pub const FONT_CANDIDATES: [&str; 5] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/liberation/LiberationSans-Regular.ttf",
+];
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A solid line.
+    Line,
+    /// A dashed line (reference values).
+    Dashed,
+    /// A filled area down to zero, with its outline.
+    Area,
+}
+
+/// One data series of a panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// (x, y) points, in the panel's units.
+    pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
+    pub kind: Kind,
+    /// Index into the colour palette.
+    pub color: usize,
+}
+
+/// One chart: axes, labels and series.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Caption above the chart.
+    pub title: String,
+    /// X axis label, with its unit.
+    pub x_label: String,
+    /// Y axis label, with its unit.
+    pub y_label: String,
+    /// The data.
+    pub series: Vec<Series>,
+    /// Logarithmic y axis (non-positive values are dropped).
+    pub log_y: bool,
+    /// Fixed x range; `None`: the data's.
+    pub x_range: Option<(f64, f64)>,
+    /// Include y = 0 in the range.
+    pub y_zero: bool,
+}
+
+/// One figure: a grid of panels, written to `<name>.png` and `<name>.svg`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File stem.
+    pub name: String,
+    /// Title over the whole figure.
+    pub title: String,
+    /// Panels, row by row.
+    pub panels: Vec<Panel>,
+    /// Panels per row.
+    pub columns: usize,
+}
+
+const CRANK: &str = "crank angle (deg)";
+const CYCLE_RANGE: Option<(f64, f64)> = Some((0.0, 720.0));
+
+/// Distinct line colours (Tableau 10).
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// The font file to use: `RINGPACK_FONT` if set, else the first of [`FONT_CANDIDATES`]
+/// that exists.
+pub fn find_font() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("RINGPACK_FONT") {
+        return Some(PathBuf::from(p));
+    }
+    FONT_CANDIDATES
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.is_file())
+}
+
+/// Load and register the font as `sans-serif` (once per process).
+pub fn register_font() -> Result<(), CliError> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        let path = find_font().ok_or_else(|| {
+            format!(
+                "no font file for the figure text: install fonts-dejavu-core or set \
+                 RINGPACK_FONT to a .ttf file (looked for {})",
+                FONT_CANDIDATES.join(", ")
+            )
+        })?;
+        let bytes = std::fs::read(&path)
+            .map_err(|e| format!("{}: cannot read the font: {e}", path.display()))?;
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| format!("{}: not a usable TrueType font", path.display()))
+    })
+    .clone()
+    .map_err(CliError::Plot)
+}
+
+/// Run `ringpack plot`: read the input directory, write every figure as PNG and SVG and
+/// print the files written.
+pub fn run(args: &PlotArgs) -> Result<(), CliError> {
+    if !args.input.is_dir() {
+        return Err(CliError::Usage(format!(
+            "--input {}: not a directory",
+            args.input.display()
+        )));
+    }
+    let data = read_simulate_output(&args.input)?;
+    let figures = build_figures(&data, args.cycle)?;
+    register_font()?;
+    std::fs::create_dir_all(&args.out).map_err(|source| CliError::OutputDir {
+        path: args.out.clone(),
+        source,
+    })?;
+    for f in &figures {
+        for path in write_figure(f, &args.out)? {
+            println!("{}", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// Write `fig` as `<out>/<name>.png` and `<out>/<name>.svg`; the paths written.
+pub fn write_figure(fig: &Figure, out: &Path) -> Result<Vec<PathBuf>, CliError> {
+    let png = out.join(format!("{}.png", fig.name));
+    let svg = out.join(format!("{}.svg", fig.name));
+    let err = |p: &Path, e: String| CliError::Plot(format!("{}: {e}", p.display()));
+    {
+        let root = BitMapBackend::new(&png, FIGURE_SIZE).into_drawing_area();
+        render(&root, fig).map_err(|e| err(&png, e))?;
+        root.present().map_err(|e| err(&png, e.to_string()))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, FIGURE_SIZE).into_drawing_area();
+        render(&root, fig).map_err(|e| err(&svg, e))?;
+        root.present().map_err(|e| err(&svg, e.to_string()))?;
+    }
+    Ok(vec![png, svg])
+}
+
+/// Draw `fig` onto `root`.
+pub fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let body = root
+        .titled(&fig.title, ("sans-serif", 26))
+        .map_err(|e| e.to_string())?;
+    let cols = fig.columns.max(1);
+    let rows = fig.panels.len().div_ceil(cols).max(1);
+    let areas = body.split_evenly((rows, cols));
+    for (area, panel) in areas.iter().zip(&fig.panels) {
+        draw_panel(area, panel)?;
+    }
+    Ok(())
+}
+
+/// The data range of the panel, padded; (x0, x1, y0, y1).
+fn ranges(p: &Panel) -> (f64, f64, f64, f64) {
+    let pts = p
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && (!p.log_y || *y > 0.0));
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, if p.log_y { 1.0 } else { 0.0 }, 1.0);
+    }
+    if let Some((a, b)) = p.x_range {
+        (x0, x1) = (a, b);
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    if p.log_y {
+        let (lo, hi) = (y0.log10(), y1.log10().max(y0.log10() + 0.5));
+        let pad = 0.05 * (hi - lo);
+        return (x0, x1, 10f64.powf(lo - pad), 10f64.powf(hi + pad));
+    }
+    if p.y_zero {
+        y0 = y0.min(0.0);
+        y1 = y1.max(0.0);
+    }
+    if y1 - y0 <= 1e-12 * y0.abs().max(y1.abs()).max(1e-300) {
+        let d = y0.abs().max(1e-9) * 0.1;
+        (y0, y1) = (y0 - d, y1 + d);
+    }
+    let pad = 0.06 * (y1 - y0);
+    (x0, x1, y0 - pad, y1 + pad)
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let (x0, x1, y0, y1) = ranges(p);
+    if p.log_y {
+        draw_in(area, p, (x0, x1), (y0..y1).log_scale(), y0)
+    } else {
+        draw_in(area, p, (x0, x1), y0..y1, 0.0)
+    }
+}
+
+fn draw_in<DB, Y>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    (x0, x1): (f64, f64),
+    y: Y,
+    area_base: f64,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    Y: AsRangedCoord<Value = f64>,
+    Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y)
+        .map_err(e)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(RGBColor(235, 235, 235));
+    if p.x_range == CYCLE_RANGE {
+        mesh.x_labels(9);
+    }
+    mesh.draw().map_err(e)?;
+    let keep = |&&(x, y): &&(f64, f64)| x.is_finite() && y.is_finite() && (!p.log_y || y > 0.0);
+    for s in &p.series {
+        let c = color(s.color);
+        let pts: Vec<(f64, f64)> = s.points.iter().filter(keep).copied().collect();
+        let anno = match s.kind {
+            Kind::Line => chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .map_err(e)?,
+            Kind::Dashed => chart
+                .draw_series(DashedLineSeries::new(pts, 8, 6, c.stroke_width(2)))
+                .map_err(e)?,
+            Kind::Area => chart
+                .draw_series(AreaSeries::new(pts, area_base, c.mix(0.35)).border_style(c))
+                .map_err(e)?,
+        };
+        if !s.label.is_empty() {
+            let kind = s.kind;
+            anno.label(s.label.as_str()).legend(move |(x, y)| {
+                if kind == Kind::Area {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.mix(0.5).filled()).into_dyn()
+                } else {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)).into_dyn()
+                }
+            });
+        }
+    }
+    if p.series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// Rows of cycle `cycle`, or of the last complete cycle (the last one with at least 90 %
+/// of the rows of the fullest cycle: the end sample of a run starts a cycle of its own).
+fn pick_cycle(ts: &TimeSeries, cycle: Option<i64>) -> Result<(i64, Vec<usize>), CliError> {
+    let cycles = ts.cycles()?;
+    let rows: Vec<(i64, Vec<usize>)> = cycles
+        .iter()
+        .map(|&c| ts.cycle_rows(c).map(|r| (c, r)))
+        .collect::<Result<_, _>>()?;
+    match cycle {
+        Some(n) => rows.into_iter().find(|(c, _)| *c == n).ok_or_else(|| {
+            CliError::Usage(format!(
+                "--cycle {n}: not in {} (cycles there: {:?})",
+                ts.path.display(),
+                cycles
+            ))
+        }),
+        None => {
+            let full = rows.iter().map(|(_, r)| r.len()).max().unwrap_or(0);
+            rows.into_iter()
+                .rev()
+                .find(|(_, r)| r.len() * 10 >= full * 9)
+                .ok_or_else(|| CliError::Usage(format!("{}: no rows", ts.path.display())))
+        }
+    }
+}
+
+/// A time-series helper: columns of the chosen rows against the cycle angle.
+struct Cycle<'a> {
+    ts: &'a TimeSeries,
+    rows: Vec<usize>,
+    angle: &'a [f64],
+}
+
+impl Cycle<'_> {
+    /// `(cycle angle, scale * column)` for the chosen rows.
+    fn points(&self, column: &str, scale: f64) -> Result<Vec<(f64, f64)>, CliError> {
+        let v = self.ts.column(column)?;
+        Ok(self
+            .rows
+            .iter()
+            .map(|&i| (self.angle[i], scale * v[i]))
+            .collect())
+    }
+
+    fn series(
+        &self,
+        column: &str,
+        scale: f64,
+        label: &str,
+        kind: Kind,
+        color: usize,
+    ) -> Result<Series, CliError> {
+        Ok(Series {
+            label: label.to_string(),
+            points: self.points(column, scale)?,
+            kind,
+            color,
+        })
+    }
+}
+
+fn crank_panel(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
+    Panel {
+        title: title.to_string(),
+        x_label: CRANK.to_string(),
+        y_label: y_label.to_string(),
+        series,
+        log_y: false,
+        x_range: CYCLE_RANGE,
+        y_zero: false,
+    }
+}
+
+/// Every figure of `data` for cycle `cycle` (default: the last complete one).
+pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Figure>, CliError> {
+    let ts = &data.timeseries;
+    let (n, rows) = pick_cycle(ts, cycle)?;
+    let cy = Cycle {
+        ts,
+        rows,
+        angle: ts.column("cycle_angle_deg")?,
+    };
+    let tag = format!(
+        "cycle {n} (0-based), {:.0} rpm",
+        data.summary.engine_speed_rpm
+    );
+    let mut figs = Vec::new();
+    let rings = ts.rings();
+    if rings.is_empty() {
+        return Err(CliError::Plot(format!(
+            "{}: no ring columns (ring<i>_<name>_lift_m)",
+            ts.path.display()
+        )));
+    }
+    for (prefix, name) in &rings {
+        let col = |s: &str| format!("{prefix}{s}");
+        let ring_title = |what: &str| format!("{name} ring: {what} — {tag}");
+
+        // 1. lift and twist
+        let lower = cy.points(&col("mid_clearance_lower_m"), 1e6)?;
+        let upper = cy.points(&col("mid_clearance_upper_m"), 1e6)?;
+        let axial = lower
+            .iter()
+            .zip(&upper)
+            .map(|(a, b)| a.1 + b.1)
+            .sum::<f64>()
+            / lower.len().max(1) as f64;
+        let reference = vec![(0.0, axial), (720.0, axial)];
+        figs.push(Figure {
+            name: col("lift_twist"),
+            title: ring_title("lift and twist"),
+            columns: 1,
+            panels: vec![
+                Panel {
+                    y_zero: true,
+                    ..crank_panel(
+                        "lift (lower-flank clearance at mid-flank)",
+                        "lift (µm)",
+                        vec![
+                            Series {
+                                label: "lift".into(),
+                                points: lower,
+                                kind: Kind::Line,
+                                color: 0,
+                            },
+                            Series {
+                                label: format!("axial clearance {axial:.1} µm"),
+                                points: reference,
+                                kind: Kind::Dashed,
+                                color: 7,
+                            },
+                        ],
+                    )
+                },
+                crank_panel(
+                    "twist (positive: OD edge up)",
+                    "twist (mrad)",
+                    vec![cy.series(&col("twist_rad"), 1e3, "twist", Kind::Line, 3)?],
+                ),
+            ],
+        });
+
+        // 2. clearance and oil film at the four flank ends
+        let ends = [
+            ("tod", "TOD (upper flank, OD)"),
+            ("tid", "TID (upper flank, ID)"),
+            ("bid", "BID (lower flank, ID)"),
+            ("bod", "BOD (lower flank, OD)"),
+        ];
+        let mut panels = Vec::new();
+        for (e, what) in ends {
+            panels.push(Panel {
+                y_zero: true,
+                ..crank_panel(
+                    what,
+                    "thickness (µm)",
+                    vec![
+                        cy.series(
+                            &col(&format!("oil_film_{e}_m")),
+                            1e6,
+                            "oil film",
+                            Kind::Area,
+                            0,
+                        )?,
+                        cy.series(
+                            &col(&format!("clearance_{e}_m")),
+                            1e6,
+                            "clearance",
+                            Kind::Line,
+                            3,
+                        )?,
+                    ],
+                )
+            });
+        }
+        figs.push(Figure {
+            name: col("flank_clearance_film"),
+            title: ring_title("clearance and oil film at the flank ends"),
+            columns: 2,
+            panels,
+        });
+
+        // 3. flank pressure profiles
+        figs.push(profile_figure(
+            &data.profiles,
+            name,
+            n,
+            &col("flank_pressure"),
+            &tag,
+        ));
+
+        // 4. force and moment balance
+        let forces = [
+            ("force_gas_upper", "gas, upper flank"),
+            ("force_gas_lower", "gas, lower flank"),
+            ("force_asperity_upper", "asperity, upper"),
+            ("force_asperity_lower", "asperity, lower"),
+            ("force_corner_upper", "corner, upper"),
+            ("force_corner_lower", "corner, lower"),
+            ("force_friction", "friction"),
+            ("force_inertia", "inertia"),
+            ("force_total", "total"),
+        ];
+        let moments = [
+            ("moment_gas_upper", "gas, upper flank"),
+            ("moment_gas_lower", "gas, lower flank"),
+            ("moment_asperity_upper", "asperity, upper"),
+            ("moment_asperity_lower", "asperity, lower"),
+            ("moment_corner", "corner"),
+            ("moment_friction", "friction"),
+            ("moment_face", "running face"),
+            ("moment_torsion", "torsion"),
+            ("moment_total", "total"),
+        ];
+        // N/m -> N/mm; N m/m -> N mm/mm is a factor 1
+        for (file, what, unit, scale, terms) in [
+            (
+                "forces",
+                "axial force balance",
+                "force (N/mm)",
+                1e-3,
+                &forces,
+            ),
+            (
+                "moments",
+                "moment balance",
+                "moment (N·mm/mm)",
+                1.0,
+                &moments,
+            ),
+        ] {
+            let series = terms
+                .iter()
+                .enumerate()
+                .map(|(k, (c, label))| {
+                    let kind = if c.ends_with("total") {
+                        Kind::Dashed
+                    } else {
+                        Kind::Line
+                    };
+                    cy.series(
+                        &col(c),
+                        scale,
+                        label,
+                        kind,
+                        if kind == Kind::Dashed { 7 } else { k },
+                    )
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            figs.push(Figure {
+                name: col(file),
+                title: ring_title(what),
+                columns: 1,
+                panels: vec![crank_panel("per unit circumference", unit, series)],
+            });
+        }
+
+        // 6. accumulated oil flow at the reservoirs
+        let res = [
+            ("tod", "TOD"),
+            ("tid", "TID"),
+            ("bid", "BID"),
+            ("bod", "BOD"),
+        ];
+        let series = res
+            .iter()
+            .enumerate()
+            .map(|(k, (e, label))| {
+                cy.series(
+                    &col(&format!("oil_accumulated_{e}_kg")),
+                    1e6,
+                    label,
+                    Kind::Line,
+                    k,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        figs.push(Figure {
+            name: col("oil_accumulated"),
+            title: ring_title("oil accumulated at the reservoirs"),
+            columns: 1,
+            panels: vec![Panel {
+                y_zero: true,
+                ..crank_panel(
+                    "into the flank clearances since the cycle start (negative: out)",
+                    "accumulated oil (mg)",
+                    series,
+                )
+            }],
+        });
+    }
+
+    // 5. region pressures
+    let mut series = vec![cy.series("cylinder_pressure_pa", 1e-5, "cylinder", Kind::Line, 0)?];
+    for (k, r) in ts.regions().iter().enumerate() {
+        series.push(cy.series(&format!("{r}_pressure_pa"), 1e-5, r, Kind::Line, k + 1)?);
+    }
+    for log in [false, true] {
+        figs.push(Figure {
+            name: if log {
+                "region_pressures_log".into()
+            } else {
+                "region_pressures".into()
+            },
+            title: format!(
+                "Region pressures — {tag}, blowby {:.2} L/min",
+                data.summary.blowby_l_per_min
+            ),
+            columns: 1,
+            panels: vec![Panel {
+                log_y: log,
+                y_zero: !log,
+                ..crank_panel(
+                    "cylinder and every groove and land",
+                    "pressure (bar)",
+                    series.clone(),
+                )
+            }],
+        });
+    }
+    Ok(figs)
+}
+
+/// Pressure along each flank of ring `ring` at every profile angle of cycle `cycle` (or,
+/// if that cycle has none, of the cycle that has profiles).
+fn profile_figure(cells: &[ProfileCell], ring: &str, cycle: i64, name: &str, tag: &str) -> Figure {
+    let mine: Vec<&ProfileCell> = cells.iter().filter(|c| c.ring == ring).collect();
+    let use_cycle = if mine.iter().any(|c| c.cycle == cycle) {
+        Some(cycle)
+    } else {
+        mine.iter().map(|c| c.cycle).max()
+    };
+    let mut title = format!("{ring} ring: flank pressure — {tag}");
+    if let Some(c) = use_cycle.filter(|&c| c != cycle) {
+        title = format!("{ring} ring: flank pressure — profiles of cycle {c} (0-based)");
+    }
+    let mut panels = Vec::new();
+    for (flank, what) in [("upper", "upper flank"), ("lower", "lower flank")] {
+        // angle (in 1e-6 deg, to sort and group) -> points
+        let mut by_angle: BTreeMap<i64, Vec<(usize, f64, f64)>> = BTreeMap::new();
+        for c in mine
+            .iter()
+            .filter(|c| Some(c.cycle) == use_cycle && c.flank == flank)
+        {
+            by_angle
+                .entry((c.cycle_angle_deg * 1e6).round() as i64)
+                .or_default()
+                .push((c.cell, c.x_m * 1e3, c.pressure_pa * 1e-5));
+        }
+        let series = by_angle
+            .into_iter()
+            .enumerate()
+            .map(|(k, (a, mut pts))| {
+                pts.sort_by_key(|p| p.0);
+                Series {
+                    label: format!("{} deg", a as f64 * 1e-6),
+                    points: pts.into_iter().map(|(_, x, p)| (x, p)).collect(),
+                    kind: Kind::Line,
+                    color: k,
+                }
+            })
+            .collect::<Vec<_>>();
+        let empty = series.is_empty();
+        panels.push(Panel {
+            title: if empty {
+                format!("{what}: no profiles in profiles.csv")
+            } else {
+                format!("{what} (ID at left, OD at right)")
+            },
+            x_label: "radial position from the ring mid-width (mm)".into(),
+            y_label: "pressure (bar)".into(),
+            series,
+            log_y: false,
+            x_range: None,
+            y_zero: true,
+        });
+    }
+    Figure {
+        name: name.to_string(),
+        title,
+        panels,
+        columns: 1,
+    }
+}
