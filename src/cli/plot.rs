@@ -110,8 +110,11 @@ pub struct Figure {
 const CRANK: &str = "crank angle (deg)";
 const CYCLE_RANGE: Option<(f64, f64)> = Some((0.0, 720.0));
 
-/// Distinct line colours (Tableau 10).
-const PALETTE: [RGBColor; 10] = [
+/// Palette index of black (totals, references).
+pub const BLACK_INDEX: usize = 10;
+
+/// Distinct line colours (Tableau 10), then black.
+const PALETTE: [RGBColor; 11] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -122,6 +125,7 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(0, 0, 0),
 ];
 
 fn color(i: usize) -> RGBColor {
@@ -267,9 +271,9 @@ where
 {
     let (x0, x1, y0, y1) = ranges(p);
     if p.log_y {
-        draw_in(area, p, (x0, x1), (y0..y1).log_scale(), y0)
+        draw_in(area, p, (x0, x1), (y0..y1).log_scale(), (y0, y1))
     } else {
-        draw_in(area, p, (x0, x1), y0..y1, 0.0)
+        draw_in(area, p, (x0, x1), y0..y1, (y0, y1))
     }
 }
 
@@ -278,7 +282,7 @@ fn draw_in<DB, Y>(
     p: &Panel,
     (x0, x1): (f64, f64),
     y: Y,
-    area_base: f64,
+    (y_lo, y_hi): (f64, f64),
 ) -> Result<(), String>
 where
     DB: DrawingBackend,
@@ -300,10 +304,22 @@ where
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235));
+    let deg = |v: &f64| format!("{v:.0}");
+    let decimals = ((y_hi - y_lo) / 10.0).log10().floor();
+    let decimals = if decimals.is_finite() {
+        (-decimals).clamp(0.0, 6.0) as usize
+    } else {
+        1
+    };
+    let y_fmt = move |v: &f64| format!("{v:.decimals$}");
+    if !p.log_y {
+        mesh.y_label_formatter(&y_fmt);
+    }
     if p.x_range == CYCLE_RANGE {
-        mesh.x_labels(9);
+        mesh.x_labels(9).x_label_formatter(&deg);
     }
     mesh.draw().map_err(e)?;
+    let area_base = if p.log_y { y_lo } else { 0.0 };
     let keep = |&&(x, y): &&(f64, f64)| x.is_finite() && y.is_finite() && (!p.log_y || y > 0.0);
     for s in &p.series {
         let c = color(s.color);
@@ -333,7 +349,7 @@ where
     if p.series.iter().any(|s| !s.label.is_empty()) {
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_position(p, x0, x1, y_lo, y_hi))
             .background_style(WHITE.mix(0.8))
             .border_style(RGBColor(160, 160, 160))
             .label_font(("sans-serif", 14))
@@ -341,6 +357,50 @@ where
             .map_err(e)?;
     }
     Ok(())
+}
+
+/// The legend corner with the fewest data points under it (the legend box is taken as
+/// 30 % of the width and 6 % of the height per entry).
+fn legend_position(p: &Panel, x0: f64, x1: f64, y0: f64, y1: f64) -> SeriesLabelPosition {
+    let entries = p.series.iter().filter(|s| !s.label.is_empty()).count() as f64;
+    let h = (0.06 * entries + 0.04).min(0.9);
+    let w = 0.3;
+    let norm_y = |y: f64| {
+        if p.log_y {
+            (y.max(y0).log10() - y0.log10()) / (y1.log10() - y0.log10())
+        } else {
+            (y - y0) / (y1 - y0)
+        }
+    };
+    let corners = [
+        (SeriesLabelPosition::UpperRight, 1.0 - w, 1.0, 1.0 - h, 1.0),
+        (SeriesLabelPosition::UpperLeft, 0.0, w, 1.0 - h, 1.0),
+        (SeriesLabelPosition::LowerRight, 1.0 - w, 1.0, 0.0, h),
+        (SeriesLabelPosition::LowerLeft, 0.0, w, 0.0, h),
+        (
+            SeriesLabelPosition::MiddleRight,
+            1.0 - w,
+            1.0,
+            0.5 - h / 2.0,
+            0.5 + h / 2.0,
+        ),
+    ];
+    let mut best = (usize::MAX, 0);
+    for (k, &(_, a, b, c, d)) in corners.iter().enumerate() {
+        let n = p
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|&&(x, y)| {
+                let (u, v) = ((x - x0) / (x1 - x0), norm_y(y));
+                u >= a && u <= b && v >= c && v <= d
+            })
+            .count();
+        if n < best.0 {
+            best = (n, k);
+        }
+    }
+    corners[best.1].0.clone()
 }
 
 /// Rows of cycle `cycle`, or of the last complete cycle (the last one with at least 90 %
@@ -469,7 +529,9 @@ pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Fi
                                 color: 0,
                             },
                             Series {
-                                label: format!("axial clearance {axial:.1} µm"),
+                                label: format!(
+                                    "axial clearance (upper + lower, mid-flank) {axial:.1} µm"
+                                ),
                                 points: reference,
                                 kind: Kind::Dashed,
                                 color: 7,
@@ -588,7 +650,7 @@ pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Fi
                         scale,
                         label,
                         kind,
-                        if kind == Kind::Dashed { 7 } else { k },
+                        if kind == Kind::Dashed { BLACK_INDEX } else { k },
                     )
                 })
                 .collect::<Result<Vec<_>, _>>()?;
@@ -636,10 +698,18 @@ pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Fi
     }
 
     // 5. region pressures
-    let mut series = vec![cy.series("cylinder_pressure_pa", 1e-5, "cylinder", Kind::Line, 0)?];
+    // the cylinder last, dashed black: groove 1 often follows it and would hide it
+    let mut series = Vec::new();
     for (k, r) in ts.regions().iter().enumerate() {
-        series.push(cy.series(&format!("{r}_pressure_pa"), 1e-5, r, Kind::Line, k + 1)?);
+        series.push(cy.series(&format!("{r}_pressure_pa"), 1e-5, r, Kind::Line, k)?);
     }
+    series.push(cy.series(
+        "cylinder_pressure_pa",
+        1e-5,
+        "cylinder",
+        Kind::Dashed,
+        BLACK_INDEX,
+    )?);
     for log in [false, true] {
         figs.push(Figure {
             name: if log {

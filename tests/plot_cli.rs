@@ -1,0 +1,141 @@
+//! `ringpack plot` end to end: `simulate` one cycle of the HD baseline (6 cells), plot
+//! it, check every figure file; a bad input directory exits with code 2 naming the file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ringpack::io::config::Config;
+
+const BIN: &str = env!("CARGO_BIN_EXE_ringpack");
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn hd_config() -> PathBuf {
+    repo().join("config/hd_diesel_baseline.yaml")
+}
+
+fn fresh(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// (file stem, text its SVG must contain)
+fn expected(ring_names: &[String]) -> Vec<(String, &'static str)> {
+    let mut v = Vec::new();
+    for (i, name) in ring_names.iter().enumerate() {
+        let p = format!("ring{}_{}_", i + 1, name);
+        v.push((format!("{p}lift_twist"), "lift (µm)"));
+        v.push((format!("{p}lift_twist"), "twist (mrad)"));
+        v.push((format!("{p}flank_clearance_film"), "thickness (µm)"));
+        v.push((format!("{p}flank_pressure"), "pressure (bar)"));
+        v.push((format!("{p}flank_pressure"), "radial position"));
+        v.push((format!("{p}forces"), "force (N/mm)"));
+        v.push((format!("{p}moments"), "moment (N·mm/mm)"));
+        v.push((format!("{p}oil_accumulated"), "accumulated oil (mg)"));
+    }
+    v.push(("region_pressures".into(), "pressure (bar)"));
+    v.push(("region_pressures_log".into(), "pressure (bar)"));
+    v
+}
+
+#[test]
+fn plot_writes_every_figure_as_png_and_svg() {
+    let sim = fresh("plot_sim");
+    let figs = fresh("plot_figs");
+    let run = Command::new(BIN)
+        .args(["simulate", "--cycles", "1", "--cells", "6", "--config"])
+        .arg(hd_config())
+        .arg("--out")
+        .arg(&sim)
+        .output()
+        .expect("run ringpack simulate");
+    assert!(
+        run.status.success(),
+        "simulate: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let run = Command::new(BIN)
+        .arg("plot")
+        .arg("--input")
+        .arg(&sim)
+        .arg("--out")
+        .arg(&figs)
+        .output()
+        .expect("run ringpack plot");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "plot: {stderr}");
+
+    let cfg = Config::load(&hd_config()).expect("config");
+    for (stem, text) in expected(&cfg.ring_pack.ring_names) {
+        let png = figs.join(format!("{stem}.png"));
+        let bytes = std::fs::read(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        assert!(
+            bytes.len() > 20_000,
+            "{}: {} bytes",
+            png.display(),
+            bytes.len()
+        );
+        assert!(
+            bytes.starts_with(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]),
+            "{}: no PNG signature",
+            png.display()
+        );
+        let svg = figs.join(format!("{stem}.svg"));
+        let s = std::fs::read_to_string(&svg).unwrap_or_else(|e| panic!("{}: {e}", svg.display()));
+        assert!(s.len() > 5_000, "{}: {} bytes", svg.display(), s.len());
+        assert!(
+            s.contains("<svg") && s.trim_end().ends_with("</svg>"),
+            "{}",
+            svg.display()
+        );
+        assert!(s.contains(text), "{}: no `{text}`", svg.display());
+        if !stem.ends_with("flank_pressure") {
+            assert!(s.contains("crank angle (deg)"), "{}", svg.display());
+        }
+    }
+}
+
+#[test]
+fn plot_of_a_bad_directory_exits_2_naming_the_missing_file() {
+    let dir = fresh("plot_bad_input");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let run = Command::new(BIN)
+        .arg("plot")
+        .arg("--input")
+        .arg(&dir)
+        .arg("--out")
+        .arg(dir.join("figs"))
+        .output()
+        .expect("run ringpack plot");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("summary.json"), "{stderr}");
+
+    // summary present, time series missing
+    std::fs::write(
+        dir.join("summary.json"),
+        r#"{"cycles": 1, "engine_speed_rpm": 1800.0, "blowby_l_per_min": 1.0, "rings": []}"#,
+    )
+    .expect("write");
+    let run = Command::new(BIN)
+        .arg("plot")
+        .arg("--input")
+        .arg(&dir)
+        .output()
+        .expect("run ringpack plot");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("timeseries.csv"), "{stderr}");
+
+    // not a directory at all
+    let run = Command::new(BIN)
+        .args(["plot", "--input"])
+        .arg(dir.join("nope"))
+        .output()
+        .expect("run ringpack plot");
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("nope"));
+}
