@@ -269,7 +269,17 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
 where
     DB::ErrorType: 'static,
 {
-    let (x0, x1, y0, y1) = ranges(p);
+    let (x0, x1, mut y0, mut y1) = ranges(p);
+    // no empty corner for the legend: make room above the data
+    if legend_position(p, x0, x1, y0, y1).1 > 0 {
+        let h = legend_height(p);
+        if p.log_y {
+            y1 = 10f64.powf(y1.log10() + (y1.log10() - y0.log10()) * h / (1.0 - h));
+        } else {
+            y1 += (y1 - y0) * h / (1.0 - h);
+        }
+        y0 = y0.min(y1);
+    }
     if p.log_y {
         draw_in(area, p, (x0, x1), (y0..y1).log_scale(), (y0, y1))
     } else {
@@ -349,7 +359,7 @@ where
     if p.series.iter().any(|s| !s.label.is_empty()) {
         chart
             .configure_series_labels()
-            .position(legend_position(p, x0, x1, y_lo, y_hi))
+            .position(legend_position(p, x0, x1, y_lo, y_hi).0)
             .background_style(WHITE.mix(0.8))
             .border_style(RGBColor(160, 160, 160))
             .label_font(("sans-serif", 14))
@@ -359,11 +369,10 @@ where
     Ok(())
 }
 
-/// The legend corner with the fewest data points under it (the legend box is taken as
+/// The legend corner with the fewest data points under it, and their number (the legend box is taken as
 /// 30 % of the width and 6 % of the height per entry).
-fn legend_position(p: &Panel, x0: f64, x1: f64, y0: f64, y1: f64) -> SeriesLabelPosition {
-    let entries = p.series.iter().filter(|s| !s.label.is_empty()).count() as f64;
-    let h = (0.06 * entries + 0.04).min(0.9);
+fn legend_position(p: &Panel, x0: f64, x1: f64, y0: f64, y1: f64) -> (SeriesLabelPosition, usize) {
+    let h = legend_height(p);
     let w = 0.3;
     let norm_y = |y: f64| {
         if p.log_y {
@@ -390,8 +399,18 @@ fn legend_position(p: &Panel, x0: f64, x1: f64, y0: f64, y1: f64) -> SeriesLabel
         let n = p
             .series
             .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|&&(x, y)| {
+            .flat_map(|s| s.points.windows(2))
+            .flat_map(|w| {
+                // points along each segment, so that sparse lines count too
+                (0..8).map(move |k| {
+                    let t = k as f64 / 8.0;
+                    (
+                        w[0].0 + t * (w[1].0 - w[0].0),
+                        w[0].1 + t * (w[1].1 - w[0].1),
+                    )
+                })
+            })
+            .filter(|&(x, y)| {
                 let (u, v) = ((x - x0) / (x1 - x0), norm_y(y));
                 u >= a && u <= b && v >= c && v <= d
             })
@@ -400,7 +419,13 @@ fn legend_position(p: &Panel, x0: f64, x1: f64, y0: f64, y1: f64) -> SeriesLabel
             best = (n, k);
         }
     }
-    corners[best.1].0.clone()
+    (corners[best.1].0.clone(), best.0)
+}
+
+/// Height of the legend box as a fraction of the plot height.
+fn legend_height(p: &Panel) -> f64 {
+    let entries = p.series.iter().filter(|s| !s.label.is_empty()).count() as f64;
+    (0.06 * entries + 0.04).min(0.6)
 }
 
 /// Rows of cycle `cycle`, or of the last complete cycle (the last one with at least 90 %
