@@ -270,9 +270,11 @@ where
     DB::ErrorType: 'static,
 {
     let (x0, x1, mut y0, mut y1) = ranges(p);
+    // plot height: the panel less caption, margins and x labels
+    let plot_px = f64::from(area.dim_in_pixel().1) - 100.0;
     // no empty corner for the legend: make room above the data
-    if legend_position(p, x0, x1, y0, y1).1 > 0 {
-        let h = legend_height(p);
+    if legend_position(p, x0, x1, y0, y1, plot_px).1 > 0 {
+        let h = legend_height(p, plot_px);
         if p.log_y {
             y1 = 10f64.powf(y1.log10() + (y1.log10() - y0.log10()) * h / (1.0 - h));
         } else {
@@ -281,9 +283,9 @@ where
         y0 = y0.min(y1);
     }
     if p.log_y {
-        draw_in(area, p, (x0, x1), (y0..y1).log_scale(), (y0, y1))
+        draw_in(area, p, (x0, x1), (y0..y1).log_scale(), (y0, y1), plot_px)
     } else {
-        draw_in(area, p, (x0, x1), y0..y1, (y0, y1))
+        draw_in(area, p, (x0, x1), y0..y1, (y0, y1), plot_px)
     }
 }
 
@@ -293,6 +295,7 @@ fn draw_in<DB, Y>(
     (x0, x1): (f64, f64),
     y: Y,
     (y_lo, y_hi): (f64, f64),
+    plot_px: f64,
 ) -> Result<(), String>
 where
     DB: DrawingBackend,
@@ -359,7 +362,7 @@ where
     if p.series.iter().any(|s| !s.label.is_empty()) {
         chart
             .configure_series_labels()
-            .position(legend_position(p, x0, x1, y_lo, y_hi).0)
+            .position(legend_position(p, x0, x1, y_lo, y_hi, plot_px).0)
             .background_style(WHITE.mix(0.8))
             .border_style(RGBColor(160, 160, 160))
             .label_font(("sans-serif", 14))
@@ -371,8 +374,15 @@ where
 
 /// The legend corner with the fewest data points under it, and their number (the legend box is taken as
 /// 30 % of the width and 6 % of the height per entry).
-fn legend_position(p: &Panel, x0: f64, x1: f64, y0: f64, y1: f64) -> (SeriesLabelPosition, usize) {
-    let h = legend_height(p);
+fn legend_position(
+    p: &Panel,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+    plot_px: f64,
+) -> (SeriesLabelPosition, usize) {
+    let h = legend_height(p, plot_px);
     let w = 0.3;
     let norm_y = |y: f64| {
         if p.log_y {
@@ -422,10 +432,11 @@ fn legend_position(p: &Panel, x0: f64, x1: f64, y0: f64, y1: f64) -> (SeriesLabe
     (corners[best.1].0.clone(), best.0)
 }
 
-/// Height of the legend box as a fraction of the plot height.
-fn legend_height(p: &Panel) -> f64 {
+/// Height of the legend box as a fraction of the plot height
+/// (about 18 px per entry and 12 px of frame, in a plot `plot_px` high).
+fn legend_height(p: &Panel, plot_px: f64) -> f64 {
     let entries = p.series.iter().filter(|s| !s.label.is_empty()).count() as f64;
-    (0.06 * entries + 0.04).min(0.6)
+    ((18.0 * entries + 12.0) / plot_px.max(1.0)).min(0.6)
 }
 
 /// Rows of cycle `cycle`, or of the last complete cycle (the last one with at least 90 %
