@@ -210,9 +210,6 @@ pub struct FlankEval {
     pub dh: Vec<f64>,
     /// Faces 0..=N: face 0 at the ID end, face N at the OD end.
     pub faces: Vec<Face>,
-    /// d(face 0 ghost oil fraction)/d(h_0) and d(face N ghost)/d(h_{N-1}) are folded into
-    /// the faces' clearance partials; these are the ghost oil fractions themselves.
-    pub ghost_phi: [f64; 2],
 }
 
 /// Inputs of a flank evaluation besides the cell unknowns.
@@ -280,7 +277,6 @@ impl FlankEval {
         face.d_oil[slot::FR] = 0.0;
         face.d_gas[slot::FR] = 0.0;
         self.faces[n] = face;
-        self.ghost_phi = [g0, gn];
     }
 }
 

@@ -85,7 +85,6 @@ pub struct RingPack {
 struct RingScratch {
     upper: FlankEval,
     lower: FlankEval,
-    loads: RingLoads,
     gap: Option<FlowWithPartials>,
 }
 
@@ -621,7 +620,6 @@ impl<'a> StepSystem<'a> {
             // ---- ring dynamics (eqs. 2.20e-h)
             let (z, a) = (y[z_col], y[a_col]);
             let (loads, d) = ring_loads(g, &pack.params.contact, &self.ring_inputs(y, i));
-            self.scratch[i].loads = loads;
             let (v_col, w_col) = (l.lift_rate(i), l.twist_rate(i));
             let (v, w) = (y[v_col], y[w_col]);
             r[z_col] = z - prev[z_col] - dt * v;
