@@ -1,7 +1,9 @@
 //! The two-phase flank channel (thesis eqs. 2.10, 2.13, discretised as 2.25-2.28, with
 //! the boundary reservoirs of eqs. 2.33-2.36).
 //!
-//! Per control volume `j` of width `dx` (backward Euler in time, `^n` the previous step):
+//! Per control volume `j` of width `dx` (written for backward Euler in time, `^n` the
+//! previous step; BDF2 replaces the `^n` storage by its two-step history, see
+//! [`CellRows::assemble`]):
 //!
 //! - oil:  `dx (phi h - phi^n h^n) + dt (F_{j+1/2} - F_{j-1/2}) = 0`, with the volume flux
 //!   `F = phi_c(phi_up) h_f^3 (p_L - p_R) / (12 mu_oil d)` and `phi_c = phi^2 (3 - phi)/2`;
@@ -310,17 +312,29 @@ pub struct CellRows<'a, C> {
     pub columns: FlankColumns<C>,
     /// `R T` of the gas in the clearance, J/kg.
     pub rt_j_per_kg: f64,
-    /// Step length, s.
+    /// Weight of the fluxes in the step, s: the step length for backward Euler, `beta dt`
+    /// for BDF2 (see [`crate::numerics::stepper`]).
     pub dt_s: f64,
-    /// Floored clearance of every cell at the start of the step, m.
-    pub prev_h_m: &'a [f64],
+}
+
+/// Storage of control volume `j` (width `dx_m`, floored clearance `h_m`, pressure `p_pa`,
+/// oil fraction `phi`), per unit circumference: (oil volume, m^2; gas mass, kg/m). The one
+/// formula the residual rows, their history and the inventories use.
+#[inline]
+pub fn cell_storage(dx_m: f64, h_m: f64, p_pa: f64, phi: f64, rt_j_per_kg: f64) -> (f64, f64) {
+    (
+        dx_m * phi * h_m,
+        dx_m * (1.0 - phi) * h_m * p_pa / rt_j_per_kg,
+    )
 }
 
 impl<C: Fn(usize) -> (usize, usize)> CellRows<'_, C> {
     /// Residuals into `r` (rows as in [`FlankColumns`]) and Jacobian entries into `jac`;
-    /// `y` is the current iterate, `prev` the state at the start of the step, both indexed
-    /// by the same columns. The sequence of `add` calls depends only on the columns.
-    pub fn assemble<S: Sink>(&self, y: &[f64], prev: &[f64], r: &mut [f64], jac: &mut S) {
+    /// `y` is the current iterate and `history` the storage each row balances against (for
+    /// backward Euler the [`cell_storage`] of the state at the start of the step), both
+    /// indexed by the same columns: `row = storage(y) - history + dt_s (flux out - flux in)`.
+    /// The sequence of `add` calls depends only on the columns.
+    pub fn assemble<S: Sink>(&self, y: &[f64], history: &[f64], r: &mut [f64], jac: &mut S) {
         let f = self.geometry;
         let fe = self.eval;
         let cols = &self.columns;
@@ -334,15 +348,12 @@ impl<C: Fn(usize) -> (usize, usize)> CellRows<'_, C> {
             let pj = y[col_p];
             let phij = y[col_f];
             let h = fe.h[j];
-            let hn = self.prev_h_m[j];
-            let pn = prev[col_p];
-            let phin = prev[col_f];
             let fl = &fe.faces[j];
             let fr = &fe.faces[j + 1];
             let (row_o, row_g) = (col_f, col_p);
-            r[row_o] = dx * (phij * h - phin * hn) + dt * (fr.oil - fl.oil);
-            r[row_g] =
-                dx * ((1.0 - phij) * h * pj - (1.0 - phin) * hn * pn) / rt + dt * (fr.gas - fl.gas);
+            let (s_oil, s_gas) = cell_storage(dx, h, pj, phij, rt);
+            r[row_o] = s_oil - history[row_o] + dt * (fr.oil - fl.oil);
+            r[row_g] = s_gas - history[row_g] + dt * (fr.gas - fl.gas);
             if !want {
                 continue;
             }
@@ -429,8 +440,8 @@ pub struct FlankProblem {
     pub pose: Pose,
     /// Step length, s.
     pub dt_s: f64,
-    prev: Vec<f64>,
-    prev_h: Vec<f64>,
+    /// Storage of every row at the start of the step (see [`CellRows::assemble`]).
+    history: Vec<f64>,
     eval: FlankEval,
 }
 
@@ -454,8 +465,7 @@ impl FlankProblem {
             min_clearance_m,
             pose,
             dt_s,
-            prev: vec![0.0; 2 * n],
-            prev_h: vec![0.0; n],
+            history: vec![0.0; 2 * n],
             eval: FlankEval::default(),
         };
         p.begin_step(prev, pose, pose, dt_s);
@@ -489,12 +499,15 @@ impl FlankProblem {
 
     /// Set up the step from `prev` (at `prev_pose`) over `dt_s` to `pose`.
     pub fn begin_step(&mut self, prev: &[f64], prev_pose: Pose, pose: Pose, dt_s: f64) {
-        self.prev.copy_from_slice(prev);
-        for (j, h) in self.prev_h.iter_mut().enumerate() {
+        let rt = self.fluids.rt_j_per_kg;
+        for j in 0..self.geometry.cells() {
             let raw = self
                 .geometry
                 .clearance(j, prev_pose.lift_m, prev_pose.twist_rad);
-            *h = smooth_floor(raw, self.min_clearance_m).0;
+            let h = smooth_floor(raw, self.min_clearance_m).0;
+            let (p, f) = (Self::pressure_col(j), Self::oil_fraction_col(j));
+            (self.history[f], self.history[p]) =
+                cell_storage(self.geometry.dx_m, h, prev[p], prev[f], rt);
         }
         self.pose = pose;
         self.dt_s = dt_s;
@@ -533,9 +546,8 @@ impl FlankProblem {
             },
             rt_j_per_kg: self.fluids.rt_j_per_kg,
             dt_s: self.dt_s,
-            prev_h_m: &self.prev_h,
         };
-        rows.assemble(y, &self.prev, r, jac);
+        rows.assemble(y, &self.history, r, jac);
     }
 
     /// Keep an iterate physical: oil fractions in [0, 1], pressures at least

@@ -14,7 +14,8 @@
 
 use super::assembly::Sink;
 use super::flank::{
-    slot, smooth_floor, CellRows, FlankBoundary, FlankColumns, FlankEval, FlankFluids, PHI_SLACK,
+    cell_storage, slot, smooth_floor, CellRows, FlankBoundary, FlankColumns, FlankEval,
+    FlankFluids, PHI_SLACK,
 };
 use super::geometry::{land_volume_m3, RingGeometry};
 use super::layout::{Layout, Region, Side};
@@ -356,6 +357,41 @@ impl RingPack {
         out
     }
 
+    /// Storage of every residual row at state `y`, in the row's units: the quantity whose
+    /// change over a step the row balances (`storage(y) - history + dt * net outflow`).
+    /// Flank cells: oil volume and gas mass per unit circumference
+    /// ([`crate::physics::flank::cell_storage`]); groove oil: its volume; ring rows: lift,
+    /// twist, momentum and angular momentum per unit circumference; regions: gas mass.
+    pub fn storage_into(&self, y: &[f64], s: &mut [f64]) {
+        let l = &self.layout;
+        let hmin = self.params.contact.min_clearance_m;
+        for (i, g) in self.rings.iter().enumerate() {
+            let (z, a) = (y[l.lift(i)], y[l.twist(i)]);
+            let rt = self.rt(g.groove_temperature_k);
+            for side in Side::BOTH {
+                let f = g.flank(side);
+                for j in 0..f.cells() {
+                    let h = smooth_floor(f.clearance(j, z, a), hmin).0;
+                    let (pc, fc) = (l.cell_pressure(i, side, j), l.cell_oil_fraction(i, side, j));
+                    (s[fc], s[pc]) = cell_storage(f.dx_m, h, y[pc], y[fc], rt);
+                }
+            }
+            s[l.groove_oil(i)] = y[l.groove_oil(i)];
+            s[l.lift(i)] = z;
+            s[l.twist(i)] = a;
+            s[l.lift_rate(i)] = g.mass_per_length_kg_per_m * y[l.lift_rate(i)];
+            s[l.twist_rate(i)] = g.inertia_per_length_kg_m * y[l.twist_rate(i)];
+        }
+        for k in 0..l.n_regions() {
+            let vol = if k.is_multiple_of(2) {
+                self.groove_gas_volume(k / 2, y[l.groove_oil(k / 2)]).0
+            } else {
+                self.region_volume_m3[k]
+            };
+            s[l.region(k)] = y[l.region(k)] * vol / self.rt(self.region_temperature_k[k]);
+        }
+    }
+
     /// Scales of the unknowns and of the residual rows for a step of `dt` seconds near
     /// state `y`. Pressure scales are `max(p_0, p)`, so that the tolerance is relative
     /// for pressures above `p_0` (the residual's round-off grows with the pressure).
@@ -437,14 +473,16 @@ impl RingPack {
 pub struct StepSystem<'a> {
     /// The pack.
     pub pack: &'a RingPack,
-    /// State at the start of the step.
-    pub prev: Vec<f64>,
-    /// Step length, s.
+    /// What every row's storage is balanced against, in the row's units (see
+    /// [`Self::storage_into`]): for backward Euler the storage of the state at the start
+    /// of the step, for BDF2 its two-step combination.
+    pub history: Vec<f64>,
+    /// Weight of the fluxes and forces in the step, s: the step length for backward
+    /// Euler, `beta dt` for BDF2.
     pub dt: f64,
     /// Boundary values at the end of the step.
     pub bc: Boundary,
     scratch: Vec<RingScratch>,
-    prev_h: Vec<[Vec<f64>; 2]>,
 }
 
 /// Why an evaluation could not be used.
@@ -461,39 +499,33 @@ pub enum EvalError {
 }
 
 impl<'a> StepSystem<'a> {
-    /// Set up the step from `prev` over `dt` seconds to boundary values `bc`.
+    /// Set up a backward-Euler step from `prev` over `dt` seconds to boundary values `bc`.
     pub fn new(pack: &'a RingPack, prev: &[f64], dt: f64, bc: Boundary) -> Self {
         let l = &pack.layout;
-        let prev_h = (0..l.n_rings)
-            .map(|i| Side::BOTH.map(|s| vec![0.0; pack.rings[i].flank(s).cells()]))
-            .collect();
         let mut sys = Self {
             pack,
-            prev: prev.to_vec(),
+            history: vec![0.0; pack.len()],
             dt,
             bc,
             scratch: vec![RingScratch::default(); l.n_rings],
-            prev_h,
         };
         sys.begin_step(prev, dt, bc);
         sys
     }
 
-    /// Re-use this system (and its scratch) for the step from `prev` over `dt` to `bc`.
+    /// Re-use this system (and its scratch) for the backward-Euler step from `prev` over
+    /// `dt` to `bc`.
     pub fn begin_step(&mut self, prev: &[f64], dt: f64, bc: Boundary) {
-        let l = &self.pack.layout;
-        let hmin = self.pack.params.contact.min_clearance_m;
-        for i in 0..l.n_rings {
-            let g = &self.pack.rings[i];
-            let (z, a) = (prev[l.lift(i)], prev[l.twist(i)]);
-            for (k, s) in Side::BOTH.into_iter().enumerate() {
-                let f = g.flank(s);
-                for j in 0..f.cells() {
-                    self.prev_h[i][k][j] = smooth_floor(f.clearance(j, z, a), hmin).0;
-                }
-            }
-        }
-        self.prev.copy_from_slice(prev);
+        let mut h = std::mem::take(&mut self.history);
+        self.pack.storage_into(prev, &mut h);
+        self.begin_step_with_history(h, dt, bc);
+    }
+
+    /// Set up a step whose rows read `storage(y) - history + dt * (net outflow)`: the
+    /// general form behind every implicit scheme the stepper uses (`history` is taken over;
+    /// its length must be the number of unknowns).
+    pub fn begin_step_with_history(&mut self, history: Vec<f64>, dt: f64, bc: Boundary) {
+        self.history = history;
         self.dt = dt;
         self.bc = bc;
     }
@@ -574,7 +606,7 @@ impl<'a> StepSystem<'a> {
         let pack = self.pack;
         let l = &pack.layout;
         let dt = self.dt;
-        let prev = &self.prev;
+        let hist = &self.history;
         let circ = pack.circumference_m;
         let want = jac.wants_jacobian();
         for i in 0..l.n_rings {
@@ -585,7 +617,7 @@ impl<'a> StepSystem<'a> {
             let groove_col = l.region(2 * i);
             let rt = pack.rt(g.groove_temperature_k);
             // ---- flank control volumes (eqs. 2.20k-n)
-            for (si, side) in Side::BOTH.into_iter().enumerate() {
+            for side in Side::BOTH {
                 let rows = CellRows {
                     geometry: g.flank(side),
                     eval: sc.flank(side),
@@ -597,15 +629,14 @@ impl<'a> StepSystem<'a> {
                     },
                     rt_j_per_kg: rt,
                     dt_s: dt,
-                    prev_h_m: &self.prev_h[i][si],
                 };
-                rows.assemble(y, prev, r, jac);
+                rows.assemble(y, hist, r, jac);
             }
             // ---- groove oil inventory (eqs. 2.20i-j): oil leaving the flanks at TID/BID
             let row = l.groove_oil(i);
             let f0u = &sc.upper.faces[0];
             let f0l = &sc.lower.faces[0];
-            r[row] = y[row] - prev[row] + dt * circ * (f0u.oil + f0l.oil);
+            r[row] = y[row] - hist[row] + dt * circ * (f0u.oil + f0l.oil);
             if want {
                 jac.add(row, row, 1.0);
                 jac.add(
@@ -622,12 +653,12 @@ impl<'a> StepSystem<'a> {
             let (loads, d) = ring_loads(g, &pack.params.contact, &self.ring_inputs(y, i));
             let (v_col, w_col) = (l.lift_rate(i), l.twist_rate(i));
             let (v, w) = (y[v_col], y[w_col]);
-            r[z_col] = z - prev[z_col] - dt * v;
-            r[a_col] = a - prev[a_col] - dt * w;
+            r[z_col] = z - hist[z_col] - dt * v;
+            r[a_col] = a - hist[a_col] - dt * w;
             let m = g.mass_per_length_kg_per_m;
             let inertia = g.inertia_per_length_kg_m;
-            r[v_col] = m * (v - prev[v_col]) - dt * loads.force_total();
-            r[w_col] = inertia * (w - prev[w_col]) - dt * loads.moment_total();
+            r[v_col] = m * v - hist[v_col] - dt * loads.force_total();
+            r[w_col] = inertia * w - hist[w_col] - dt * loads.moment_total();
             if want {
                 jac.add(z_col, z_col, 1.0);
                 jac.add(z_col, v_col, -dt);
@@ -668,11 +699,10 @@ impl<'a> StepSystem<'a> {
                 // groove back of ring i: gas volume shrinks with its oil
                 let oil_col = l.groove_oil(i);
                 let (vg, dvg) = pack.groove_gas_volume(i, y[oil_col]);
-                let (vgn, _) = pack.groove_gas_volume(i, prev[oil_col]);
                 let sc = &self.scratch[i];
                 let g0u = &sc.upper.faces[0];
                 let g0l = &sc.lower.faces[0];
-                r[row] = (p * vg - prev[row] * vgn) / rt + dt * circ * (g0u.gas + g0l.gas);
+                r[row] = p * vg / rt - hist[row] + dt * circ * (g0u.gas + g0l.gas);
                 if want {
                     jac.add(
                         row,
@@ -693,7 +723,7 @@ impl<'a> StepSystem<'a> {
                 let gap_next = self.scratch[i + 1].gap.unwrap_or(ZERO_FLOW);
                 let inflow = circ * (lower_i.gas + upper_next.gas) + gap_i.mass_flow_kg_per_s
                     - gap_next.mass_flow_kg_per_s;
-                r[row] = (p - prev[row]) * vol / rt - dt * inflow;
+                r[row] = p * vol / rt - hist[row] - dt * inflow;
                 if want {
                     jac.add(
                         row,
@@ -800,8 +830,9 @@ impl<'a> StepSystem<'a> {
                 for j in 0..f.cells() {
                     let ph = phi(side, j);
                     let p = y[l.cell_pressure(i, side, j)];
-                    flank_gas += f.dx_m * (1.0 - ph) * fe.h[j] * p / rt * circ;
-                    flank_oil += f.dx_m * ph * fe.h[j] * circ * rho;
+                    let (s_oil, s_gas) = cell_storage(f.dx_m, fe.h[j], p, ph, rt);
+                    flank_gas += s_gas * circ;
+                    flank_oil += s_oil * circ * rho;
                     if fe.h_raw[j] < 4.0 * pack.params.contact.roughness_m {
                         contact[si] = true;
                     }
