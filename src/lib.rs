@@ -22,7 +22,7 @@
 //! offline runner and the ROS node do:
 //!
 //! ```
-//! use ringpack::numerics::params::SolverParams;
+//! use ringpack::numerics::params::{SolverParams, TimeScheme};
 //! use ringpack::physics::fixtures::hd_diesel_pack;
 //! use ringpack::run::simulation::{InputSample, Simulation};
 //!
@@ -32,6 +32,8 @@
 //!     min_step_deg: 1e-5,
 //!     newton_tolerance: 1e-8,
 //!     max_newton_iterations: 12,
+//!     time_scheme: TimeScheme::Bdf2,
+//!     local_error_tolerance: 1e-3,
 //! };
 //! let mut sim = Simulation::new(hd_diesel_pack(), &solver);
 //! let omega = 1800.0 / 60.0 * 2.0 * std::f64::consts::PI; // rad/s

@@ -10,6 +10,7 @@ use clap::Args;
 use super::{samples_per_cycle, CliError, Model, ModelArgs};
 use crate::numerics::newton::{LinearSolverKind, NewtonStats};
 use crate::numerics::stepper::StepStats;
+use crate::run::accuracy::{record_cycle, reference_solver, Accuracy, Limits};
 use crate::run::offline::run_samples;
 use crate::run::simulation::Simulation;
 
@@ -33,6 +34,11 @@ pub struct BenchArgs {
     /// last two (to measure what the extrapolation saves).
     #[arg(long)]
     pub no_extrapolation: bool,
+    /// Also run the reference (BDF2, local error 1e-6, steps <= 0.05 deg, same cells)
+    /// over the warm-up and first timed cycle and print how far this setting's results
+    /// are from it, against the criteria of issue 5.
+    #[arg(long)]
+    pub accuracy: bool,
 }
 
 /// Solver choices `ringpack bench` can compare.
@@ -133,6 +139,9 @@ pub fn bench(
         steps: StepStats {
             accepted: sim.stepper.stats.accepted - steps0.accepted,
             rejected: sim.stepper.stats.rejected - steps0.rejected,
+            error_rejected: sim.stepper.stats.error_rejected - steps0.error_rejected,
+            error_floor_accepted: sim.stepper.stats.error_floor_accepted
+                - steps0.error_floor_accepted,
         },
         newton: newton_delta(&sim.stepper.newton.stats, &newton0),
         linear_solver: sim.stepper.newton.linear_solver_name().unwrap_or("none"),
@@ -157,9 +166,11 @@ impl BenchReport {
         s += &format!("linear solver              {}\n", self.linear_solver);
         s += &format!("seconds per cycle          {:.3}\n", self.wall_s / cycles);
         s += &format!(
-            "steps per cycle            {:.0} ({:.0} rejected)\n",
+            "steps per cycle            {:.0} ({:.0} rejected by Newton, {:.0} by the error test; {:.0} accepted at the error floor)\n",
             self.steps.accepted as f64 / cycles,
-            self.steps.rejected as f64 / cycles
+            self.steps.rejected as f64 / cycles,
+            self.steps.error_rejected as f64 / cycles,
+            self.steps.error_floor_accepted as f64 / cycles
         );
         s += &format!(
             "per step                   {:.2} Newton iterations, {:.2} evaluations, {:.2} LU factorisations, {:.3} backtracks\n",
@@ -217,5 +228,45 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     };
     let report = bench(&model, args.warmup, args.cycles, options)?;
     print!("{}", report.render());
+    if args.accuracy {
+        print!("{}", accuracy_report(&model, args.warmup + 1)?);
+    }
     Ok(())
+}
+
+/// Compare cycle `cycles` (1-based) of `model` as configured with the reference run.
+pub fn accuracy_report(model: &Model, cycles: u32) -> Result<String, CliError> {
+    let c = &model.config;
+    let interval = c.output.input_interval_deg;
+    // record at 1 deg, or at the input interval where that is coarser
+    let every = interval.max(1.0);
+    let reference_interval = interval.min(0.25);
+    let fail = |what: &str, e: crate::run::simulation::SimError| {
+        CliError::Accuracy(format!("the {what} run failed: {e}"))
+    };
+    let reference = record_cycle(
+        &c.ring_pack,
+        &reference_solver(&c.solver),
+        &model.cycle,
+        reference_interval,
+        every,
+        cycles,
+    )
+    .map_err(|e| fail("reference", e))?;
+    let run = record_cycle(
+        &c.ring_pack,
+        &c.solver,
+        &model.cycle,
+        interval,
+        every,
+        cycles,
+    )
+    .map_err(|e| fail("configured", e))?;
+    let acc = Accuracy::compare(&reference, &run).map_err(|e| CliError::Accuracy(e.to_string()))?;
+    Ok(format!(
+        "accuracy of cycle {cycles} against the reference ({} steps vs {}; inputs every {reference_interval} deg)\n{}",
+        run.steps,
+        reference.steps,
+        acc.render(&Limits::ISSUE_5)
+    ))
 }

@@ -106,6 +106,9 @@ pub enum CliError {
     /// A command-line value is out of range.
     #[error("{0}")]
     Usage(String),
+    /// The accuracy comparison of `ringpack bench --accuracy` could not be made.
+    #[error("accuracy check: {0}")]
+    Accuracy(String),
 }
 
 /// A loaded model: the configuration (with overrides applied) and its engine cycle.

@@ -19,9 +19,7 @@ use crate::io::output::{
 };
 use crate::run::offline::run_samples;
 use crate::run::simulation::Simulation;
-use crate::run::summary::{
-    cycle_angle_deg, cycle_index, totals_since, CycleStats, CycleSummary, RunSummary,
-};
+use crate::run::summary::{cycle_angle_deg, cycle_index, CycleStats, CycleSummary, RunSummary};
 
 /// Options of `ringpack simulate`.
 #[derive(Debug, Clone, Args)]
@@ -129,7 +127,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
                 st.add(s, obs);
             }
             if k % every == 0 {
-                let acc = totals_since(&sim.totals, &cycle_start_totals);
+                let acc = sim.totals.since(&cycle_start_totals);
                 let row = TimeSeriesRow {
                     sample: s,
                     cycle: cycle_index(s.crank_angle_rad),

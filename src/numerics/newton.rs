@@ -187,6 +187,9 @@ pub struct Newton {
     /// Counters.
     pub stats: NewtonStats,
     lu: Option<Linear>,
+    /// Whether `lu` holds the factorisation of the last evaluated Jacobian (else its raw
+    /// entries).
+    factored: bool,
     r: Vec<f64>,
     r_trial: Vec<f64>,
     dy: Vec<f64>,
@@ -223,6 +226,7 @@ impl Newton {
             settings,
             stats: NewtonStats::default(),
             lu: None,
+            factored: false,
             r: Vec::new(),
             r_trial: Vec::new(),
             dy: Vec::new(),
@@ -284,9 +288,38 @@ impl Newton {
             &mut self.r
         };
         let res = sys.eval(y, r, &mut w);
+        self.factored = false;
         self.stats.evaluations += 1;
         self.stats.assembly += t.elapsed();
         res.map_err(|e| NewtonError::Eval(e.to_string()))
+    }
+
+    /// Solve `J d = b` in physical units, in place, with the Jacobian of the last
+    /// evaluation of the last [`Self::solve`] (factorised here if the solve ended on an
+    /// evaluation it did not factorise).
+    pub fn solve_with_last_jacobian(&mut self, b: &mut [f64]) -> Result<(), NewtonError> {
+        let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
+        if b.len() != self.s.len() {
+            return Err(LinearError::NonFinite.into());
+        }
+        if !self.factored {
+            lu.scale(&self.s, &self.u);
+            let t = Instant::now();
+            lu.factorise()?;
+            self.stats.factorisations += 1;
+            self.stats.factorisation += t.elapsed();
+            self.factored = true;
+        }
+        for (v, s) in b.iter_mut().zip(&self.s) {
+            *v /= s;
+        }
+        let t = Instant::now();
+        lu.solve_in_place(b)?;
+        self.stats.solve += t.elapsed();
+        for (v, u) in b.iter_mut().zip(&self.u) {
+            *v *= u;
+        }
+        Ok(())
     }
 
     /// Solve `R(y) = 0` starting from `y` (overwritten with the solution). Returns the
@@ -327,6 +360,7 @@ impl Newton {
             lu.scale(&self.s, &self.u);
             let t = Instant::now();
             lu.factorise()?;
+            self.factored = true;
             self.stats.factorisations += 1;
             self.stats.factorisation += t.elapsed();
             for k in 0..self.dy.len() {

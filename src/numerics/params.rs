@@ -17,4 +17,21 @@ pub struct SolverParams {
     pub newton_tolerance: f64,
     /// Newton iterations per step before the step is cut, count.
     pub max_newton_iterations: usize,
+    /// Time discretisation: `bdf2` (second order) or `backward_euler` (first order).
+    pub time_scheme: TimeScheme,
+    /// Local-error tolerance of the adaptive step, dimensionless (largest, over the
+    /// unknowns, estimated local error relative to `max(scale, |value|)`); 0 turns the error
+    /// control off (the step then grows after fast Newton convergence, up to
+    /// `max_step_deg`).
+    pub local_error_tolerance: f64,
+}
+
+/// The time discretisation, as spelled in the configuration file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeScheme {
+    /// Variable-step BDF2, second order (started by one backward-Euler step).
+    Bdf2,
+    /// Backward Euler, first order.
+    BackwardEuler,
 }

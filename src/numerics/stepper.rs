@@ -1,18 +1,64 @@
-//! Implicit time stepping with an adaptive step inside each input interval.
+//! Implicit time stepping: backward Euler or variable-step BDF2, with an adaptive step
+//! inside each input interval.
 //!
-//! The stepper advances a [`StepProblem`] from `t0` to `t1` (one input interval), with
-//! the inputs interpolated by the caller's `input_at(t)`. A step whose Newton solve fails
-//! is halved and retried; a step that converges in few iterations lets the next one grow.
-//! Failing at the minimum step is a typed error carrying the time, the step and the cause.
+//! Every residual row of a [`StepProblem`] reads `S(y) - history + w F(y)`: a storage
+//! `S` (mass, volume, momentum, position), a flux or force `F` at the end of the step and
+//! a weight `w`. The schemes differ only in `history` and `w` (step `h`, previous step
+//! `h1`, `omega = h / h1`):
+//!
+//! - backward Euler: `history = S_n`, `w = h` (first order);
+//! - BDF2: `history = c1 S_n - c2 S_{n-1}`, `w = beta h` with
+//!   `c1 = (1 + omega)^2 / (1 + 2 omega)`, `c2 = omega^2 / (1 + 2 omega)`,
+//!   `beta = (1 + omega) / (1 + 2 omega)` (second order, A-stable at constant step).
+//!
+//! Because `c1 - c2 = 1`, a quantity accumulated with the same recurrence
+//! (`Q_{n+1} = c1 Q_n - c2 Q_{n-1} + w q_{n+1}`, see [`StepWeights::accumulate`]) keeps
+//! "inventory minus what crossed the boundary" constant to round-off: the integrated
+//! flows of the driver stay exactly mass-conserving with either scheme.
+//!
+//! Step control: a step whose Newton solve fails is halved and retried. With a
+//! local-error tolerance ([`StepControl::tolerance`]) the local truncation error is
+//! estimated from the difference between the converged state and an explicit predictor
+//! (Milne's device: the polynomial through the last `p + 1` states, `p` the order), a step
+//! above the tolerance is rejected, and the next step is `h (0.9 / err)^(1/(p+1))`, within
+//! `[0.2, 2] h`, down to a floor ([`ERROR_FLOOR_FRACTION`]). Without one, a step that converges in few Newton iterations lets the next
+//! one grow. Failing at the minimum step is a typed error carrying the time, the step and
+//! the cause.
 
 use super::newton::{Newton, NewtonError, NonlinearSystem};
 
-/// A nonlinear system that is one implicit time step.
+/// First step after a (re)start with error control, as a fraction of the largest step.
+pub const START_STEP_FRACTION: f64 = 1e-3;
+
+/// The error test does not cut a step below this fraction of the largest step (nor below
+/// the minimum step): a step there is accepted whatever its estimate, and counted. An
+/// estimate that does not shrink with the step means a jump in the solution (a flank cell
+/// filling up, a ring landing), not a truncation error.
+pub const ERROR_FLOOR_FRACTION: f64 = 1e-4;
+
+/// A nonlinear system that is one implicit time step with rows
+/// `S(y) - history + flux_weight F(y, input)`.
 pub trait StepProblem: NonlinearSystem {
     /// The input values at the end of a step.
     type Input: Copy;
-    /// Prepare the step from state `prev` over `dt` seconds ending at `input`.
-    fn begin_step(&mut self, prev: &[f64], dt: f64, input: &Self::Input);
+    /// Storage `S(y)` of every row, in the row's units.
+    fn storage(&self, y: &[f64], s: &mut [f64]);
+    /// Prepare the step: rows balance `S(y)` against `history` (length [`Self::len`]),
+    /// with fluxes weighted by `flux_weight` seconds, at the end-of-step `input`.
+    fn begin_step(&mut self, history: &[f64], flux_weight: f64, input: &Self::Input);
+    /// Absolute size of each unknown below which its local error is measured absolutely
+    /// (above it, relatively to the unknown's magnitude).
+    fn error_scales(&mut self, y: &[f64], scales: &mut [f64]);
+}
+
+/// The time discretisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scheme {
+    /// Backward Euler (first order).
+    BackwardEuler,
+    /// Variable-step BDF2 (second order), started by one backward-Euler step.
+    #[default]
+    Bdf2,
 }
 
 /// Step-size control.
@@ -22,10 +68,13 @@ pub struct StepControl {
     pub max_dt: f64,
     /// Smallest step, s; failing below it is an error.
     pub min_dt: f64,
-    /// Growth factor after a fast convergence.
+    /// Growth factor after a fast convergence (without a local-error tolerance).
     pub grow: f64,
     /// A solve in at most this many iterations counts as fast.
     pub fast_iterations: usize,
+    /// Local-error tolerance, dimensionless (largest, over the unknowns, estimated local
+    /// error over `max(error scale, |y|)`); `None`: no error control.
+    pub tolerance: Option<f64>,
 }
 
 /// The solver could not advance.
@@ -56,8 +105,102 @@ pub enum StepError {
 pub struct StepStats {
     /// Accepted steps.
     pub accepted: u64,
-    /// Rejected (halved) steps.
+    /// Steps rejected because Newton failed (halved).
     pub rejected: u64,
+    /// Steps rejected because the local error was above the tolerance.
+    pub error_rejected: u64,
+    /// Steps accepted above the tolerance because they were at the error test's smallest
+    /// step ([`ERROR_FLOOR_FRACTION`] of the largest).
+    pub error_floor_accepted: u64,
+}
+
+/// How an accepted step combined its history: what a driver needs to integrate the
+/// step's flows with the same formula (see [`Self::accumulate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepWeights {
+    /// Weight of the value at the start of the step.
+    pub c1: f64,
+    /// Weight (subtracted) of the value one step earlier.
+    pub c2: f64,
+    /// Weight of the rate at the end of the step, s.
+    pub flux_weight: f64,
+    /// Step length, s.
+    pub dt: f64,
+}
+
+impl StepWeights {
+    /// Backward Euler over `dt` seconds.
+    pub fn backward_euler(dt: f64) -> Self {
+        Self {
+            c1: 1.0,
+            c2: 0.0,
+            flux_weight: dt,
+            dt,
+        }
+    }
+
+    /// BDF2 with step `dt` after a step of `dt_prev`.
+    pub fn bdf2(dt: f64, dt_prev: f64) -> Self {
+        let w = dt / dt_prev;
+        let d = 1.0 + 2.0 * w;
+        Self {
+            c1: (1.0 + w) * (1.0 + w) / d,
+            c2: w * w / d,
+            flux_weight: (1.0 + w) / d * dt,
+            dt,
+        }
+    }
+
+    /// Advance an integral of a rate: `value` holds `Q_n` and `older` `Q_{n-1}`; afterwards
+    /// they hold `Q_{n+1} = c1 Q_n - c2 Q_{n-1} + flux_weight rate` and `Q_n`.
+    #[inline]
+    pub fn accumulate(&self, value: &mut f64, older: &mut f64, rate: f64) {
+        let next = self.c1 * *value - self.c2 * *older + self.flux_weight * rate;
+        *older = *value;
+        *value = next;
+    }
+}
+
+/// The accepted states the next step builds on.
+#[derive(Debug, Default)]
+struct History {
+    /// Accepted states, newest last (at most 3).
+    y: Vec<Vec<f64>>,
+    /// Their times, s.
+    t: Vec<f64>,
+    /// Storage of the newest two, newest last.
+    s: Vec<Vec<f64>>,
+}
+
+impl History {
+    fn len(&self) -> usize {
+        self.y.len()
+    }
+
+    fn push(&mut self, t: f64, y: &[f64], s: &[f64]) {
+        let recycle = |v: &mut Vec<Vec<f64>>, keep: usize, data: &[f64]| {
+            let mut buf = if v.len() >= keep {
+                v.remove(0)
+            } else {
+                Vec::new()
+            };
+            buf.clear();
+            buf.extend_from_slice(data);
+            v.push(buf);
+        };
+        recycle(&mut self.y, 3, y);
+        recycle(&mut self.s, 2, s);
+        if self.t.len() >= 3 {
+            self.t.remove(0);
+        }
+        self.t.push(t);
+    }
+
+    fn clear(&mut self) {
+        self.y.clear();
+        self.t.clear();
+        self.s.clear();
+    }
 }
 
 /// Adaptive implicit stepper.
@@ -67,15 +210,22 @@ pub struct Stepper {
     pub newton: Newton,
     /// Step control.
     pub control: StepControl,
+    /// The time discretisation.
+    pub scheme: Scheme,
     /// Step to try next, s.
     pub dt_next: f64,
     /// Counters.
     pub stats: StepStats,
-    /// Use a linear extrapolation of the last two states as Newton's first guess.
+    /// Start Newton from the polynomial extrapolation of the last states.
     pub extrapolate: bool,
+    history: History,
     y_new: Vec<f64>,
-    y_prev: Vec<f64>,
-    dt_prev: f64,
+    y_pred: Vec<f64>,
+    hist_storage: Vec<f64>,
+    storage_new: Vec<f64>,
+    storage_trial: Vec<f64>,
+    err_scales: Vec<f64>,
+    err_vec: Vec<f64>,
 }
 
 impl Stepper {
@@ -84,17 +234,67 @@ impl Stepper {
         Self {
             newton,
             control,
+            scheme: Scheme::default(),
             dt_next: control.max_dt,
             stats: StepStats::default(),
             extrapolate: true,
+            history: History::default(),
             y_new: Vec::new(),
-            y_prev: Vec::new(),
-            dt_prev: 0.0,
+            y_pred: Vec::new(),
+            hist_storage: Vec::new(),
+            storage_new: Vec::new(),
+            storage_trial: Vec::new(),
+            err_scales: Vec::new(),
+            err_vec: Vec::new(),
         }
     }
 
-    /// Advance `y` from `t0` to `t1`. `on_step(sys, t_end, dt, y)` runs after every
-    /// accepted step with the system still set up for that step.
+    /// Forget the step history: the next step starts the scheme afresh (one
+    /// backward-Euler step) from whatever state it is given. Call it when the state was
+    /// changed from outside the stepper.
+    pub fn reset(&mut self) {
+        self.history.clear();
+    }
+
+    /// The polynomial through the last `k` history points (k = 1, 2 or 3), evaluated at
+    /// `t`, into `out`.
+    fn extrapolate_into(&self, k: usize, t: f64, out: &mut Vec<f64>) {
+        let h = &self.history;
+        let n = h.len();
+        out.clear();
+        match k {
+            1 => out.extend_from_slice(&h.y[n - 1]),
+            2 => {
+                let (t0, t1) = (h.t[n - 2], h.t[n - 1]);
+                let w = (t - t1) / (t1 - t0);
+                out.extend(
+                    h.y[n - 1]
+                        .iter()
+                        .zip(&h.y[n - 2])
+                        .map(|(&a, &b)| a + w * (a - b)),
+                );
+            }
+            _ => {
+                // Lagrange basis through (t0, y0), (t1, y1), (t2, y2)
+                let (t0, t1, t2) = (h.t[n - 3], h.t[n - 2], h.t[n - 1]);
+                let l0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
+                let l1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
+                let l2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
+                out.extend(
+                    h.y[n - 3]
+                        .iter()
+                        .zip(&h.y[n - 2])
+                        .zip(&h.y[n - 1])
+                        .map(|((&a, &b), &c)| l0 * a + l1 * b + l2 * c),
+                );
+            }
+        }
+    }
+
+    /// Advance `y` from `t0` to `t1`. `on_step(sys, t_end, weights, y)` runs after every
+    /// accepted step with the system still set up for that step (its last evaluation may
+    /// be at an earlier iterate). If `t0` is not the time of the last accepted state, or
+    /// `y` is not that state, the scheme restarts from `y`.
     pub fn advance<P: StepProblem>(
         &mut self,
         sys: &mut P,
@@ -102,16 +302,39 @@ impl Stepper {
         t0: f64,
         t1: f64,
         input_at: impl Fn(f64) -> P::Input,
-        mut on_step: impl FnMut(&mut P, f64, f64, &[f64]),
+        mut on_step: impl FnMut(&mut P, f64, &StepWeights, &[f64]),
     ) -> Result<(), StepError> {
         if t1.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
             return Err(StepError::BadInterval { t0, t1 });
         }
+        let n = y.len();
+        let continues = self.history.len() > 0
+            && self.history.t.last() == Some(&t0)
+            && self.history.y.last().is_some_and(|v| v.as_slice() == &*y);
+        if !continues {
+            self.history.clear();
+            self.storage_new.resize(n, 0.0);
+            sys.storage(y, &mut self.storage_new);
+            self.history.push(t0, y, &self.storage_new);
+            if self.control.tolerance.is_some() {
+                // the first two steps have no error estimate (it needs a predictor of the
+                // scheme's order): start small and let the error test grow the step
+                self.dt_next = self.dt_next.min(START_STEP_FRACTION * self.control.max_dt);
+            }
+        }
+        self.hist_storage.resize(n, 0.0);
+        self.err_scales.resize(n, 0.0);
         let c = self.control;
         let mut t = t0;
         while t < t1 {
             let remaining = t1 - t;
-            let mut dt = self.dt_next.min(c.max_dt).max(c.min_dt);
+            let mut dt = self.dt_next.min(c.max_dt);
+            if self.scheme == Scheme::Bdf2 && self.history.len() >= 2 {
+                // BDF2 is zero-stable for step ratios below 1 + sqrt(2): keep them <= 2
+                let h1 = t - self.history.t[self.history.len() - 2];
+                dt = dt.min(2.0 * h1);
+            }
+            let mut dt = dt.max(c.min_dt);
             // land on t1 without leaving a sliver behind
             if dt >= remaining * 0.999 || remaining - dt < 0.05 * dt {
                 dt = remaining.min(dt.max(remaining));
@@ -120,38 +343,113 @@ impl Stepper {
             loop {
                 let t_end = if dt >= remaining { t1 } else { t + dt };
                 let dt_actual = t_end - t;
-                sys.begin_step(y, dt_actual, &input_at(t_end));
-                self.y_new.clear();
-                self.y_new.extend_from_slice(y);
-                if self.extrapolate && self.dt_prev > 0.0 && self.y_prev.len() == y.len() {
-                    // first guess on the line through the last two states
-                    let w = (dt_actual / self.dt_prev).min(2.0);
-                    for ((n, &c), &p) in self.y_new.iter_mut().zip(y.iter()).zip(&self.y_prev) {
-                        *n = c + w * (c - p);
+                let hn = self.history.len();
+                let bdf2 = self.scheme == Scheme::Bdf2 && hn >= 2;
+                let weights = if bdf2 {
+                    StepWeights::bdf2(dt_actual, t - self.history.t[hn - 2])
+                } else {
+                    StepWeights::backward_euler(dt_actual)
+                };
+                let order = if bdf2 { 2 } else { 1 };
+                {
+                    let s = &self.history.s;
+                    let sn = &s[s.len() - 1];
+                    if bdf2 {
+                        let snm1 = &s[s.len() - 2];
+                        for ((h, &a), &b) in self.hist_storage.iter_mut().zip(sn).zip(snm1) {
+                            *h = weights.c1 * a - weights.c2 * b;
+                        }
+                    } else {
+                        self.hist_storage.copy_from_slice(sn);
                     }
+                }
+                sys.begin_step(&self.hist_storage, weights.flux_weight, &input_at(t_end));
+                // predictor: the polynomial of degree `order` through the last states
+                let pred_points = (order + 1).min(hn);
+                let mut y_pred = std::mem::take(&mut self.y_pred);
+                self.extrapolate_into(pred_points, t_end, &mut y_pred);
+                self.y_pred = y_pred;
+                self.y_new.clear();
+                if self.extrapolate {
+                    self.y_new.extend_from_slice(&self.y_pred);
+                } else {
+                    self.y_new.extend_from_slice(y);
                 }
                 match self.newton.solve(sys, &mut self.y_new) {
                     Ok(iterations) => {
-                        self.stats.accepted += 1;
-                        self.y_prev.clear();
-                        self.y_prev.extend_from_slice(y);
-                        self.dt_prev = dt_actual;
-                        y.copy_from_slice(&self.y_new);
-                        on_step(sys, t_end, dt_actual, y);
-                        t = t_end;
-                        self.dt_next = if iterations <= c.fast_iterations {
-                            (dt_planned.max(dt_actual) * c.grow).min(c.max_dt)
-                        } else if dt_actual < dt_planned {
-                            dt_actual
-                        } else {
-                            dt_planned
+                        self.storage_trial.resize(n, 0.0);
+                        sys.storage(&self.y_new, &mut self.storage_trial);
+                        // local error estimate (Milne): predictor of the same order,
+                        // filtered through the step's Newton matrix so that stiff
+                        // components (which relax within the step) do not count
+                        let err = match c.tolerance {
+                            Some(tol) if pred_points == order + 1 => {
+                                let k = self.error_constant(order, dt_actual, t);
+                                sys.error_scales(&self.y_new, &mut self.err_scales);
+                                let mut worst = 0.0f64;
+                                for i in 0..n {
+                                    let w = self.err_scales[i].max(self.y_new[i].abs());
+                                    let d = k * (self.y_new[i] - self.y_pred[i]) / w;
+                                    worst = worst.max(d.abs());
+                                }
+                                if worst > tol {
+                                    // before rejecting: the stiff part may be what is large
+                                    self.filtered_error(sys, k).map(|w| w / tol)
+                                } else {
+                                    Some(worst / tol)
+                                }
+                            }
+                            _ => None,
                         };
+                        let floor = c.min_dt.max(ERROR_FLOOR_FRACTION * c.max_dt);
+                        if let Some(e) = err {
+                            if e > 1.0 || e.is_nan() {
+                                if dt_actual <= floor * 1.000001 {
+                                    // the estimate does not shrink with the step (a jump in
+                                    // the solution, e.g. a cell filling up): accept
+                                    self.stats.error_floor_accepted += 1;
+                                } else {
+                                    self.stats.error_rejected += 1;
+                                    let f = if e.is_finite() {
+                                        (0.9 * e.powf(-1.0 / (order as f64 + 1.0))).max(0.2)
+                                    } else {
+                                        0.2
+                                    };
+                                    dt = (f * dt_actual).max(floor);
+                                    self.dt_next = dt;
+                                    continue;
+                                }
+                            }
+                        }
+                        self.stats.accepted += 1;
+                        y.copy_from_slice(&self.y_new);
+                        self.history.push(t_end, y, &self.storage_trial);
+                        on_step(sys, t_end, &weights, y);
+                        t = t_end;
+                        self.dt_next = match err {
+                            Some(e) => {
+                                let f = if e > 0.0 {
+                                    0.9 * e.powf(-1.0 / (order as f64 + 1.0))
+                                } else {
+                                    f64::INFINITY
+                                };
+                                // a landing step shorter than planned may propose more than
+                                // twice itself, but not more than twice the plan
+                                (f * dt_actual)
+                                    .min(2.0 * dt_planned.max(dt_actual))
+                                    .max(0.2 * dt_actual)
+                            }
+                            None if iterations <= c.fast_iterations => {
+                                dt_planned.max(dt_actual) * c.grow
+                            }
+                            None if dt_actual < dt_planned => dt_actual,
+                            None => dt_planned,
+                        }
+                        .min(c.max_dt);
                         break;
                     }
                     Err(e) => {
                         self.stats.rejected += 1;
-                        // a failed step is no basis for extrapolation
-                        self.dt_prev = 0.0;
                         if dt_actual <= c.min_dt * 1.000001 {
                             return Err(StepError::MinimumStep {
                                 t,
@@ -166,5 +464,237 @@ impl Stepper {
             }
         }
         Ok(())
+    }
+
+    /// Largest estimated local error over its scale, `k (M' + w F')^{-1} (S(y_new) -
+    /// S(y_pred))` per unknown over `max(error scale, |y_new|)` (the error scales must be
+    /// in `err_scales`): the predictor-corrector difference mapped through the Newton
+    /// matrix (Shampine's filtering; it is `k (y_new - y_pred)` for non-stiff components,
+    /// smaller for components that relax within the step). `None` if the Newton matrix
+    /// cannot be factorised.
+    fn filtered_error<P: StepProblem>(&mut self, sys: &mut P, k: f64) -> Option<f64> {
+        let n = self.y_new.len();
+        // the storage of the predictor, then the difference, in err_vec
+        let mut e = std::mem::take(&mut self.err_vec);
+        e.resize(n, 0.0);
+        sys.storage(&self.y_pred, &mut e);
+        for (v, s) in e.iter_mut().zip(&self.storage_trial) {
+            *v = s - *v;
+        }
+        let ok = self.newton.solve_with_last_jacobian(&mut e).is_ok();
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            let w = self.err_scales[i].max(self.y_new[i].abs());
+            worst = worst.max((k * e[i] / w).abs());
+        }
+        self.err_vec = e;
+        ok.then_some(worst)
+    }
+
+    /// Factor turning `y - y_pred` into the local error of a step of `h` from `t` (the
+    /// last accepted time), for a scheme of `order` and the predictor through the last
+    /// `order + 1` states: `k = C / (C + E_p)` with `C` the scheme's local error and `E_p`
+    /// the predictor's, both per unit of the next derivative.
+    fn error_constant(&self, order: usize, h: f64, t: f64) -> f64 {
+        let ts = &self.history.t;
+        let n = ts.len();
+        let h1 = t - ts[n - 2];
+        if order == 1 {
+            // BE: C = h^2/2, linear extrapolation: E_p = h (h + h1) / 2
+            h / (2.0 * h + h1)
+        } else {
+            let h2 = ts[n - 2] - ts[n - 3];
+            let w = h / h1;
+            let d = 1.0 + 2.0 * w;
+            let (c1, c2) = ((1.0 + w) * (1.0 + w) / d, w * w / d);
+            // y = t^3/6 at t_{n+1} = 0: C = (c2 (h + h1)^3 - c1 h^3) / 6
+            let cc = (c2 * (h + h1).powi(3) - c1 * h.powi(3)) / 6.0;
+            let ep = h * (h + h1) * (h + h1 + h2) / 6.0;
+            cc / (cc + ep)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::numerics::newton::NewtonSettings;
+    use crate::physics::assembly::Sink;
+
+    /// `dy/dt = -lambda (y - g(t))` as storage `y` and flux `lambda (y - g)`; also carries a
+    /// second row `dz/dt = y` (an integral) to check the accumulated-flow bookkeeping.
+    struct Relax {
+        lambda: f64,
+        history: Vec<f64>,
+        w: f64,
+        g: f64,
+    }
+
+    impl NonlinearSystem for Relax {
+        type Error = String;
+        fn len(&self) -> usize {
+            2
+        }
+        fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), String> {
+            r[0] = y[0] - self.history[0] + self.w * self.lambda * (y[0] - self.g);
+            r[1] = y[1] - self.history[1] - self.w * y[0];
+            jac.add(0, 0, 1.0 + self.w * self.lambda);
+            jac.add(1, 0, -self.w);
+            jac.add(1, 1, 1.0);
+            Ok(())
+        }
+        fn project(&self, _y: &mut [f64]) {}
+        fn scales(&self, _y: &[f64], u: &mut [f64], s: &mut [f64]) {
+            u.fill(1.0);
+            s.fill(1.0);
+        }
+    }
+
+    impl StepProblem for Relax {
+        type Input = f64;
+        fn storage(&self, y: &[f64], s: &mut [f64]) {
+            s.copy_from_slice(y);
+        }
+        fn begin_step(&mut self, history: &[f64], w: f64, g: &f64) {
+            self.history = history.to_vec();
+            self.w = w;
+            self.g = *g;
+        }
+        fn error_scales(&mut self, _y: &[f64], s: &mut [f64]) {
+            s.fill(1.0);
+        }
+    }
+
+    fn stepper(scheme: Scheme, dt: f64, tolerance: Option<f64>) -> Stepper {
+        let mut s = Stepper::new(
+            Newton::new(NewtonSettings {
+                tolerance: 1e-13,
+                ..Default::default()
+            }),
+            StepControl {
+                max_dt: dt,
+                min_dt: 1e-9,
+                grow: 1.0,
+                fast_iterations: 0,
+                tolerance,
+            },
+        );
+        s.scheme = scheme;
+        s
+    }
+
+    /// Error at t = 1 of y' = -(y - sin t), y(0) = 0, exact y = (sin t - cos t + e^-t)/2.
+    fn error_at_one(scheme: Scheme, dt: f64) -> f64 {
+        let mut st = stepper(scheme, dt, None);
+        let mut sys = Relax {
+            lambda: 1.0,
+            history: vec![0.0; 2],
+            w: 0.0,
+            g: 0.0,
+        };
+        let mut y = [0.0, 0.0];
+        st.advance(&mut sys, &mut y, 0.0, 1.0, f64::sin, |_, _, _, _| {})
+            .unwrap();
+        let exact = 0.5 * (1f64.sin() - 1f64.cos() + (-1f64).exp());
+        (y[0] - exact).abs()
+    }
+
+    #[test]
+    fn backward_euler_is_first_order_and_bdf2_second_order() {
+        let be =
+            error_at_one(Scheme::BackwardEuler, 0.01) / error_at_one(Scheme::BackwardEuler, 0.005);
+        let b2 = error_at_one(Scheme::Bdf2, 0.01) / error_at_one(Scheme::Bdf2, 0.005);
+        assert!((be - 2.0).abs() < 0.1, "BE halving ratio {be}");
+        assert!((b2 - 4.0).abs() < 0.3, "BDF2 halving ratio {b2}");
+    }
+
+    #[test]
+    fn accumulated_flux_matches_the_integral_row_to_round_off_with_variable_steps() {
+        // the second row integrates y; accumulating y with the step weights must give the
+        // same number, whatever the step sequence (error control varies the steps)
+        let mut st = stepper(Scheme::Bdf2, 0.2, Some(1e-5));
+        st.dt_next = 1e-3;
+        let mut sys = Relax {
+            lambda: 50.0,
+            history: vec![0.0; 2],
+            w: 0.0,
+            g: 0.0,
+        };
+        let mut y = [1.0, 0.0];
+        let (mut q, mut q_old) = (0.0, 0.0);
+        st.advance(
+            &mut sys,
+            &mut y,
+            0.0,
+            2.0,
+            |t| (3.0 * t).sin(),
+            |_, _, w, y| w.accumulate(&mut q, &mut q_old, y[0]),
+        )
+        .unwrap();
+        assert!((q - y[1]).abs() < 1e-13, "{q} vs {}", y[1]);
+        assert!(st.stats.accepted > 20, "{:?}", st.stats);
+    }
+
+    #[test]
+    fn error_control_bounds_the_error_and_scales_as_second_order() {
+        let exact = |t: f64| 0.5 * (t.sin() - t.cos() + (-t).exp());
+        let run = |tol: f64| {
+            let mut st = stepper(Scheme::Bdf2, 1.0, Some(tol));
+            st.dt_next = 1e-3;
+            let mut sys = Relax {
+                lambda: 1.0,
+                history: vec![0.0; 2],
+                w: 0.0,
+                g: 0.0,
+            };
+            let mut y = [0.0, 0.0];
+            st.advance(&mut sys, &mut y, 0.0, 5.0, f64::sin, |_, _, _, _| {})
+                .unwrap();
+            let err = (y[0] - exact(5.0)).abs();
+            // the global error is at most the sum of the local errors allowed
+            assert!(
+                err < st.stats.accepted as f64 * tol,
+                "tol {tol}: {err} {:?}",
+                st.stats
+            );
+            (err, st.stats.accepted as f64)
+        };
+        let (e4, n4) = run(1e-4);
+        let (e6, n6) = run(1e-6);
+        // steps h ~ tol^(1/3), global error ~ h^2 ~ tol^(2/3): 100x tighter gives 21.5x
+        // smaller errors with 4.6x more steps
+        assert!((12.0..40.0).contains(&(e4 / e6)), "error ratio {}", e4 / e6);
+        assert!((3.0..7.0).contains(&(n6 / n4)), "step ratio {}", n6 / n4);
+    }
+
+    #[test]
+    fn continues_across_intervals_and_restarts_when_the_state_is_changed() {
+        let mut st = stepper(Scheme::Bdf2, 0.1, None);
+        let mut sys = Relax {
+            lambda: 1.0,
+            history: vec![0.0; 2],
+            w: 0.0,
+            g: 0.0,
+        };
+        let mut y = [0.0, 0.0];
+        let mut first = Vec::new();
+        st.advance(&mut sys, &mut y, 0.0, 0.5, f64::sin, |_, _, w, _| {
+            first.push(w.c2)
+        })
+        .unwrap();
+        let mut second = Vec::new();
+        st.advance(&mut sys, &mut y, 0.5, 1.0, f64::sin, |_, _, w, _| {
+            second.push(w.c2)
+        })
+        .unwrap();
+        assert_eq!(first[0], 0.0, "the first step is backward Euler");
+        assert!(second[0] > 0.0, "the next interval continues BDF2");
+        y[0] += 0.1;
+        let mut third = Vec::new();
+        st.advance(&mut sys, &mut y, 1.0, 1.5, f64::sin, |_, _, w, _| {
+            third.push(w.c2)
+        })
+        .unwrap();
+        assert_eq!(third[0], 0.0, "a changed state restarts the scheme");
     }
 }

@@ -483,6 +483,7 @@ pub struct StepSystem<'a> {
     /// Boundary values at the end of the step.
     pub bc: Boundary,
     scratch: Vec<RingScratch>,
+    residual_scales: Vec<f64>,
 }
 
 /// Why an evaluation could not be used.
@@ -508,6 +509,7 @@ impl<'a> StepSystem<'a> {
             dt,
             bc,
             scratch: vec![RingScratch::default(); l.n_rings],
+            residual_scales: Vec::new(),
         };
         sys.begin_step(prev, dt, bc);
         sys
@@ -516,18 +518,27 @@ impl<'a> StepSystem<'a> {
     /// Re-use this system (and its scratch) for the backward-Euler step from `prev` over
     /// `dt` to `bc`.
     pub fn begin_step(&mut self, prev: &[f64], dt: f64, bc: Boundary) {
-        let mut h = std::mem::take(&mut self.history);
-        self.pack.storage_into(prev, &mut h);
-        self.begin_step_with_history(h, dt, bc);
+        self.pack.storage_into(prev, &mut self.history);
+        self.dt = dt;
+        self.bc = bc;
     }
 
     /// Set up a step whose rows read `storage(y) - history + dt * (net outflow)`: the
-    /// general form behind every implicit scheme the stepper uses (`history` is taken over;
-    /// its length must be the number of unknowns).
-    pub fn begin_step_with_history(&mut self, history: Vec<f64>, dt: f64, bc: Boundary) {
-        self.history = history;
+    /// general form behind every implicit scheme of [`crate::numerics::stepper`]
+    /// (`history` has one entry per unknown).
+    pub fn begin_step_with_history(&mut self, history: &[f64], dt: f64, bc: Boundary) {
+        self.history.copy_from_slice(history);
         self.dt = dt;
         self.bc = bc;
+    }
+
+    /// Scales of the unknowns for the local-error test: those of Newton's scaling at the
+    /// current flux weight (a rate's scale is the clearance scale over the step).
+    pub fn error_scales_into(&mut self, y: &[f64], scales: &mut [f64]) {
+        let mut rs = std::mem::take(&mut self.residual_scales);
+        rs.resize(scales.len(), 0.0);
+        self.pack.scales_into(self.dt, y, scales, &mut rs);
+        self.residual_scales = rs;
     }
 
     /// What the loads on ring `i` depend on, read out of state `y`.

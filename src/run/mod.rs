@@ -1,5 +1,6 @@
 //! The simulation driver shared by `ringpack simulate` and the ROS node.
 
+pub mod accuracy;
 pub mod model;
 pub mod offline;
 pub mod params;

@@ -33,8 +33,16 @@ impl NonlinearSystem for StepSystem<'_> {
 impl StepProblem for StepSystem<'_> {
     type Input = Boundary;
 
-    fn begin_step(&mut self, prev: &[f64], dt: f64, input: &Boundary) {
-        StepSystem::begin_step(self, prev, dt, *input)
+    fn storage(&self, y: &[f64], s: &mut [f64]) {
+        self.pack.storage_into(y, s)
+    }
+
+    fn begin_step(&mut self, history: &[f64], flux_weight: f64, input: &Boundary) {
+        self.begin_step_with_history(history, flux_weight, *input)
+    }
+
+    fn error_scales(&mut self, y: &[f64], scales: &mut [f64]) {
+        self.error_scales_into(y, scales)
     }
 }
 

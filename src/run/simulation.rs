@@ -8,7 +8,8 @@
 
 use crate::numerics::newton::{Newton, NewtonSettings};
 use crate::numerics::params::SolverParams;
-use crate::numerics::stepper::{StepControl, StepError, Stepper};
+use crate::numerics::params::TimeScheme;
+use crate::numerics::stepper::{Scheme, StepControl, StepError, StepWeights, Stepper};
 use crate::physics::params::RingPackParams;
 use crate::physics::system::{Boundary, Observation, RingPack, StepSystem};
 
@@ -82,16 +83,61 @@ impl Totals {
         }
     }
 
-    fn add(&mut self, obs: &Observation, dt: f64) {
-        for (acc, r) in self.reservoir_oil_kg.iter_mut().zip(&obs.rings) {
-            for (a, f) in acc.iter_mut().zip(&r.reservoir_oil_flow_kg_per_s) {
-                *a += dt * f;
+    /// Advance every integral by one step with the stepper's weights: `self` holds the
+    /// values at the start of the step and `older` those one step earlier; afterwards
+    /// they hold the values at the end of the step and at its start. The same recurrence
+    /// as the model's storage rows, so the balances close to round-off.
+    fn step(&mut self, older: &mut Totals, w: &StepWeights, obs: &Observation) {
+        for ((acc, old), r) in self
+            .reservoir_oil_kg
+            .iter_mut()
+            .zip(older.reservoir_oil_kg.iter_mut())
+            .zip(&obs.rings)
+        {
+            for ((a, o), &f) in acc
+                .iter_mut()
+                .zip(old.iter_mut())
+                .zip(&r.reservoir_oil_flow_kg_per_s)
+            {
+                w.accumulate(a, o, f);
             }
         }
-        self.blowby_kg += dt * obs.blowby_kg_per_s;
-        self.reverse_flow_kg += dt * (-obs.cylinder_outflow_kg_per_s).max(0.0);
-        self.cylinder_outflow_kg += dt * obs.cylinder_outflow_kg_per_s;
-        self.oil_boundary_inflow_kg += dt * obs.oil_boundary_inflow_kg_per_s;
+        w.accumulate(
+            &mut self.blowby_kg,
+            &mut older.blowby_kg,
+            obs.blowby_kg_per_s,
+        );
+        w.accumulate(
+            &mut self.reverse_flow_kg,
+            &mut older.reverse_flow_kg,
+            (-obs.cylinder_outflow_kg_per_s).max(0.0),
+        );
+        w.accumulate(
+            &mut self.cylinder_outflow_kg,
+            &mut older.cylinder_outflow_kg,
+            obs.cylinder_outflow_kg_per_s,
+        );
+        w.accumulate(
+            &mut self.oil_boundary_inflow_kg,
+            &mut older.oil_boundary_inflow_kg,
+            obs.oil_boundary_inflow_kg_per_s,
+        );
+    }
+
+    /// `self - base`, field by field: the flow integrals between two snapshots.
+    pub fn since(&self, base: &Totals) -> Totals {
+        Totals {
+            reservoir_oil_kg: self
+                .reservoir_oil_kg
+                .iter()
+                .zip(&base.reservoir_oil_kg)
+                .map(|(a, b)| std::array::from_fn(|k| a[k] - b[k]))
+                .collect(),
+            blowby_kg: self.blowby_kg - base.blowby_kg,
+            reverse_flow_kg: self.reverse_flow_kg - base.reverse_flow_kg,
+            cylinder_outflow_kg: self.cylinder_outflow_kg - base.cylinder_outflow_kg,
+            oil_boundary_inflow_kg: self.oil_boundary_inflow_kg - base.oil_boundary_inflow_kg,
+        }
     }
 }
 
@@ -136,6 +182,10 @@ pub struct Simulation {
     pub totals: Totals,
     /// Totals since the start of the current cycle.
     pub cycle_totals: Totals,
+    /// The run totals one step before the last (the second history point of BDF2).
+    totals_older: Totals,
+    /// The run totals when the current cycle started.
+    cycle_start: Totals,
     /// Index of the current cycle (floor of crank angle / 4 pi).
     pub cycle_index: i64,
     /// Gas inventory at the first sample, kg.
@@ -156,19 +206,27 @@ impl Simulation {
             max_iterations: solver.max_newton_iterations,
             ..Default::default()
         });
-        // placeholder control until the first sample gives the speed
+        // placeholder step limits until the first sample gives the speed
         let control = StepControl {
             max_dt: 1e-5,
             min_dt: 1e-9,
             grow: 1.5,
             fast_iterations: 3,
+            tolerance: (solver.local_error_tolerance > 0.0).then_some(solver.local_error_tolerance),
+        };
+        let mut stepper = Stepper::new(newton, control);
+        stepper.scheme = match solver.time_scheme {
+            TimeScheme::Bdf2 => Scheme::Bdf2,
+            TimeScheme::BackwardEuler => Scheme::BackwardEuler,
         };
         Self {
             pack,
-            stepper: Stepper::new(newton, control),
+            stepper,
             state: Vec::new(),
             totals: Totals::new(n),
             cycle_totals: Totals::new(n),
+            totals_older: Totals::new(n),
+            cycle_start: Totals::new(n),
             cycle_index: 0,
             initial_gas_kg: 0.0,
             initial_oil_kg: 0.0,
@@ -208,8 +266,10 @@ impl Simulation {
             return Err(SimError::BadSpeed(w));
         }
         self.cycle_totals = Totals::new(self.pack.layout.n_rings);
+        self.cycle_start = self.totals.clone();
         self.cycle_index = Self::cycle_of(sample.crank_angle_rad);
         self.last = Some(sample);
+        self.stepper.reset();
         let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, sample.boundary());
         Ok(Advance {
             observation: sys.observe(&self.state),
@@ -229,6 +289,7 @@ impl Simulation {
         self.stepper.control.min_dt = self.solver.min_step_deg * deg;
         let Some(prev) = self.last else {
             self.state = self.pack.initial_state(&sample.boundary());
+            self.stepper.reset();
             let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, sample.boundary());
             let obs = sys.observe(&self.state);
             self.initial_gas_kg = obs.gas_inventory_kg;
@@ -249,6 +310,8 @@ impl Simulation {
         // on failure everything is put back as it was, so the next sample starts clean
         let saved = (
             self.totals.clone(),
+            self.totals_older.clone(),
+            self.cycle_start.clone(),
             self.cycle_totals.clone(),
             self.cycle_index,
         );
@@ -256,7 +319,7 @@ impl Simulation {
         // cycle boundary still counts towards the cycle it closes
         let cycle = Self::cycle_of(0.5 * (prev.crank_angle_rad + sample.crank_angle_rad));
         if cycle != self.cycle_index {
-            self.cycle_totals = Totals::new(self.pack.layout.n_rings);
+            self.cycle_start = self.totals.clone();
             self.cycle_index = cycle;
         }
         let before = self.stepper.stats.accepted;
@@ -264,24 +327,32 @@ impl Simulation {
         let mut state = self.state.clone();
         let mut last_obs = None;
         let totals = &mut self.totals;
-        let cycle_totals = &mut self.cycle_totals;
+        let older = &mut self.totals_older;
         let result = self.stepper.advance(
             &mut sys,
             &mut state,
             prev.time_s,
             sample.time_s,
             |t| prev.lerp(&sample, t),
-            |sys, _t, dt, y| {
+            |sys, _t, w, y| {
                 let obs = sys.observe(y);
-                totals.add(&obs, dt);
-                cycle_totals.add(&obs, dt);
+                totals.step(older, w, &obs);
                 last_obs = Some(obs);
             },
         );
         if let Err(e) = result {
-            (self.totals, self.cycle_totals, self.cycle_index) = saved;
+            (
+                self.totals,
+                self.totals_older,
+                self.cycle_start,
+                self.cycle_totals,
+                self.cycle_index,
+            ) = saved;
+            // the stepper's history went on past the restored state
+            self.stepper.reset();
             return Err(e.into());
         }
+        self.cycle_totals = self.totals.since(&self.cycle_start);
         self.state = state;
         self.last = Some(sample);
         let observation = match last_obs {

@@ -49,22 +49,6 @@ pub fn cycle_index(crank_angle_rad: f64) -> i64 {
     ((crank_angle_rad.to_degrees() + 1e-9) / 720.0).floor() as i64
 }
 
-/// `now - start`, field by field: the flow integrals between two snapshots.
-pub fn totals_since(now: &Totals, start: &Totals) -> Totals {
-    Totals {
-        reservoir_oil_kg: now
-            .reservoir_oil_kg
-            .iter()
-            .zip(&start.reservoir_oil_kg)
-            .map(|(a, b)| std::array::from_fn(|k| a[k] - b[k]))
-            .collect(),
-        blowby_kg: now.blowby_kg - start.blowby_kg,
-        reverse_flow_kg: now.reverse_flow_kg - start.reverse_flow_kg,
-        cylinder_outflow_kg: now.cylinder_outflow_kg - start.cylinder_outflow_kg,
-        oil_boundary_inflow_kg: now.oil_boundary_inflow_kg - start.oil_boundary_inflow_kg,
-    }
-}
-
 /// Smallest and largest value seen, and the cycle angle of the largest.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Range {
@@ -243,7 +227,7 @@ impl CycleStats {
 
     /// Flow integrals from the cycle's first sample to the simulation's current state.
     pub fn accumulated(&self, sim: &Simulation) -> Totals {
-        totals_since(&sim.totals, &self.start_totals)
+        sim.totals.since(&self.start_totals)
     }
 
     /// The summary of the samples seen so far; `sim` must be at the last of them.

@@ -533,6 +533,13 @@ impl Checker<'_> {
             1,
             200,
         );
+        self.range(
+            "solver.local_error_tolerance",
+            s.local_error_tolerance,
+            Closed(0.0),
+            Closed(1.0),
+            "(0 = no error control)",
+        );
     }
 
     fn output(&mut self, o: &OutputParams) {

@@ -1,0 +1,352 @@
+//! How far a solver setting's results are from a reference run of the same model: the
+//! check behind every speed change (issue 5). Both runs see the same engine cycle; the
+//! comparison is made at common crank angles and on the cycle's flow integrals.
+//!
+//! The criteria ([`Limits::ISSUE_5`]): ring lift within 0.5 µm, twist within 1 % of its
+//! range over the cycle, every region pressure within 1 % of its peak, blowby and every
+//! accumulated reservoir oil flow within 1 %. A reservoir total is compared relative to
+//! the larger of its own magnitude and 5 % of the largest reservoir total of the pack, so
+//! that a reservoir that barely exchanges oil is not judged on its round-off.
+
+use super::offline::run_samples;
+use super::simulation::{SimError, Simulation};
+use crate::numerics::params::SolverParams;
+use crate::physics::engine::EngineCycle;
+use crate::physics::params::RingPackParams;
+
+/// What a run is judged on: states at common crank angles and the cycle's integrals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleRecord {
+    /// Crank angle of every recorded sample, deg since the start of the recorded cycle.
+    pub angle_deg: Vec<f64>,
+    /// Ring lift per ring and sample, m.
+    pub lift_m: Vec<Vec<f64>>,
+    /// Ring twist per ring and sample, rad.
+    pub twist_rad: Vec<Vec<f64>>,
+    /// Pressure per unknown region and sample, Pa.
+    pub region_pressure_pa: Vec<Vec<f64>>,
+    /// Blowby over the recorded cycle, kg.
+    pub blowby_kg: f64,
+    /// Oil from each reservoir over the recorded cycle, per ring [TOD, TID, BID, BOD], kg.
+    pub reservoir_oil_kg: Vec<[f64; 4]>,
+    /// Accepted internal steps over the recorded cycle.
+    pub steps: u64,
+}
+
+/// Run `cycles` cycles of `params` with `solver`, inputs every `input_interval_deg`, and
+/// record the last cycle every `record_every_deg` (a whole multiple of the input interval).
+pub fn record_cycle(
+    params: &RingPackParams,
+    solver: &SolverParams,
+    cycle: &EngineCycle,
+    input_interval_deg: f64,
+    record_every_deg: f64,
+    cycles: u32,
+) -> Result<CycleRecord, SimError> {
+    let per_cycle = (720.0 / input_interval_deg).round() as u64;
+    let every = ((record_every_deg / input_interval_deg).round() as u64).max(1);
+    let mut sim = Simulation::new(params.clone(), solver);
+    let start = per_cycle * (cycles.max(1) as u64 - 1);
+    run_samples(
+        &mut sim,
+        cycle,
+        input_interval_deg,
+        0..start + 1,
+        |_, _, _, _| {},
+    )?;
+    let totals0 = sim.totals.clone();
+    let steps0 = sim.stepper.stats.accepted;
+    let n_rings = sim.pack.layout.n_rings;
+    let mut rec = CycleRecord {
+        angle_deg: Vec::new(),
+        lift_m: vec![Vec::new(); n_rings],
+        twist_rad: vec![Vec::new(); n_rings],
+        region_pressure_pa: Vec::new(),
+        blowby_kg: 0.0,
+        reservoir_oil_kg: Vec::new(),
+        steps: 0,
+    };
+    let mut keep = |k: u64, obs: &crate::physics::system::Observation| {
+        rec.angle_deg.push((k - start) as f64 * input_interval_deg);
+        for (i, r) in obs.rings.iter().enumerate() {
+            rec.lift_m[i].push(r.lift_m);
+            rec.twist_rad[i].push(r.twist_rad);
+        }
+        rec.region_pressure_pa
+            .resize(obs.region_pressure_pa.len(), Vec::new());
+        for (v, &p) in rec
+            .region_pressure_pa
+            .iter_mut()
+            .zip(&obs.region_pressure_pa)
+        {
+            v.push(p);
+        }
+    };
+    if let Some(obs) = sim.observe() {
+        keep(start, &obs);
+    }
+    run_samples(
+        &mut sim,
+        cycle,
+        input_interval_deg,
+        start + 1..start + per_cycle + 1,
+        |k, _, adv, _| {
+            if (k - start).is_multiple_of(every) {
+                keep(k, &adv.observation);
+            }
+        },
+    )?;
+    let t = sim.totals.since(&totals0);
+    rec.blowby_kg = t.blowby_kg;
+    rec.reservoir_oil_kg = t.reservoir_oil_kg;
+    rec.steps = sim.stepper.stats.accepted - steps0;
+    Ok(rec)
+}
+
+/// Largest differences of a run from the reference, in the units of the criteria.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accuracy {
+    /// Largest |lift - reference| over rings and samples, m.
+    pub lift_m: f64,
+    /// Where it is: ring index (0 = top) and crank angle, deg since the recorded cycle's start.
+    pub lift_at: (usize, f64),
+    /// Largest |twist - reference| over the reference twist range of the ring, max over rings.
+    pub twist_of_range: f64,
+    /// Largest |p - reference| over the region's reference peak, max over regions.
+    pub pressure_of_peak: f64,
+    /// |blowby - reference| / |reference|.
+    pub blowby: f64,
+    /// Largest reservoir oil error, relative as in the module docs.
+    pub oil: f64,
+}
+
+/// Acceptance limits for an [`Accuracy`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Lift, m.
+    pub lift_m: f64,
+    /// Twist, fraction of range.
+    pub twist_of_range: f64,
+    /// Region pressures, fraction of peak.
+    pub pressure_of_peak: f64,
+    /// Blowby, fraction.
+    pub blowby: f64,
+    /// Reservoir oil, fraction.
+    pub oil: f64,
+}
+
+impl Limits {
+    /// The criteria of issue 5.
+    pub const ISSUE_5: Limits = Limits {
+        lift_m: 0.5e-6,
+        twist_of_range: 0.01,
+        pressure_of_peak: 0.01,
+        blowby: 0.01,
+        oil: 0.01,
+    };
+}
+
+/// The two records do not describe the same samples.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("records differ in shape: {0}")]
+pub struct ShapeError(String);
+
+impl Accuracy {
+    /// Compare `run` with `reference` (same model, same recorded angles).
+    pub fn compare(reference: &CycleRecord, run: &CycleRecord) -> Result<Self, ShapeError> {
+        if reference.angle_deg != run.angle_deg {
+            return Err(ShapeError(format!(
+                "{} vs {} recorded angles",
+                reference.angle_deg.len(),
+                run.angle_deg.len()
+            )));
+        }
+        if reference.lift_m.len() != run.lift_m.len()
+            || reference.region_pressure_pa.len() != run.region_pressure_pa.len()
+        {
+            return Err(ShapeError("different numbers of rings or regions".into()));
+        }
+        let max_diff = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        };
+        let range = |a: &[f64]| {
+            let (lo, hi) = a
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            hi - lo
+        };
+        let lift_m = reference
+            .lift_m
+            .iter()
+            .zip(&run.lift_m)
+            .fold(0.0f64, |m, (a, b)| m.max(max_diff(a, b)));
+        // where the lift differs most: (ring, recorded sample)
+        let mut lift_at = (0, 0.0);
+        for (i, (a, b)) in reference.lift_m.iter().zip(&run.lift_m).enumerate() {
+            for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                if (x - y).abs() == lift_m {
+                    lift_at = (i, reference.angle_deg[k]);
+                }
+            }
+        }
+        let twist_of_range = reference
+            .twist_rad
+            .iter()
+            .zip(&run.twist_rad)
+            .fold(0.0f64, |m, (a, b)| {
+                m.max(max_diff(a, b) / range(a).max(f64::MIN_POSITIVE))
+            });
+        let pressure_of_peak = reference
+            .region_pressure_pa
+            .iter()
+            .zip(&run.region_pressure_pa)
+            .fold(0.0f64, |m, (a, b)| {
+                let peak = a.iter().fold(0.0f64, |p, v| p.max(v.abs()));
+                m.max(max_diff(a, b) / peak.max(f64::MIN_POSITIVE))
+            });
+        let blowby = (run.blowby_kg - reference.blowby_kg).abs()
+            / reference.blowby_kg.abs().max(f64::MIN_POSITIVE);
+        let largest = reference
+            .reservoir_oil_kg
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let floor = (0.05 * largest).max(f64::MIN_POSITIVE);
+        let oil = reference
+            .reservoir_oil_kg
+            .iter()
+            .flatten()
+            .zip(run.reservoir_oil_kg.iter().flatten())
+            .fold(0.0f64, |m, (a, b)| {
+                m.max((a - b).abs() / a.abs().max(floor))
+            });
+        Ok(Self {
+            lift_m,
+            lift_at,
+            twist_of_range,
+            pressure_of_peak,
+            blowby,
+            oil,
+        })
+    }
+
+    /// Whether every difference is within `limits`.
+    pub fn within(&self, limits: &Limits) -> bool {
+        self.lift_m <= limits.lift_m
+            && self.twist_of_range <= limits.twist_of_range
+            && self.pressure_of_peak <= limits.pressure_of_peak
+            && self.blowby <= limits.blowby
+            && self.oil <= limits.oil
+    }
+
+    /// One line per criterion: the difference, the limit and whether it is met.
+    pub fn render(&self, limits: &Limits) -> String {
+        let line = |name: &str, v: String, l: String, ok: bool| {
+            format!(
+                "  {name:<24} {v:>12}   (limit {l}) {}\n",
+                if ok { "ok" } else { "EXCEEDED" }
+            )
+        };
+        let mut s = String::new();
+        s += &line(
+            "ring lift",
+            format!("{:.3} um", self.lift_m * 1e6),
+            format!("{:.1} um", limits.lift_m * 1e6),
+            self.lift_m <= limits.lift_m,
+        );
+        s += &format!(
+            "    (largest at ring {}, {:.1} deg)\n",
+            self.lift_at.0 + 1,
+            self.lift_at.1
+        );
+        s += &line(
+            "twist / range",
+            format!("{:.3} %", self.twist_of_range * 100.0),
+            format!("{:.0} %", limits.twist_of_range * 100.0),
+            self.twist_of_range <= limits.twist_of_range,
+        );
+        s += &line(
+            "region pressure / peak",
+            format!("{:.3} %", self.pressure_of_peak * 100.0),
+            format!("{:.0} %", limits.pressure_of_peak * 100.0),
+            self.pressure_of_peak <= limits.pressure_of_peak,
+        );
+        s += &line(
+            "blowby",
+            format!("{:.3} %", self.blowby * 100.0),
+            format!("{:.0} %", limits.blowby * 100.0),
+            self.blowby <= limits.blowby,
+        );
+        s += &line(
+            "reservoir oil",
+            format!("{:.3} %", self.oil * 100.0),
+            format!("{:.0} %", limits.oil * 100.0),
+            self.oil <= limits.oil,
+        );
+        s
+    }
+}
+
+/// The reference settings for `solver`: the same model resolution, BDF2 with a local
+/// error tolerance of 1e-6, steps of at most 0.05 deg, Newton to 1e-11.
+pub fn reference_solver(solver: &SolverParams) -> SolverParams {
+    SolverParams {
+        max_step_deg: 0.05,
+        min_step_deg: solver.min_step_deg.min(1e-6),
+        newton_tolerance: 1e-11,
+        max_newton_iterations: solver.max_newton_iterations.max(20),
+        time_scheme: crate::numerics::params::TimeScheme::Bdf2,
+        local_error_tolerance: 1e-6,
+        ..solver.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(lift: f64, p: f64, blowby: f64, oil: f64) -> CycleRecord {
+        CycleRecord {
+            angle_deg: vec![0.0, 1.0, 2.0],
+            lift_m: vec![vec![0.0, lift, 1e-5]],
+            twist_rad: vec![vec![0.0, 1e-3, 2e-3]],
+            region_pressure_pa: vec![vec![1e5, p, 2e5]],
+            blowby_kg: blowby,
+            reservoir_oil_kg: vec![[oil, 1.0, 0.0, 1e-9]],
+            steps: 3,
+        }
+    }
+
+    #[test]
+    fn compares_each_criterion_in_its_own_units() {
+        let r = rec(5e-6, 3e5, 1.0, 2.0);
+        let a = Accuracy::compare(&r, &rec(5.4e-6, 3.03e5, 1.02, 2.0)).unwrap();
+        assert!((a.lift_m - 0.4e-6).abs() < 1e-12);
+        assert!((a.pressure_of_peak - 0.01).abs() < 1e-9, "{a:?}");
+        assert!((a.blowby - 0.02).abs() < 1e-12);
+        assert_eq!(a.twist_of_range, 0.0);
+        assert!(!a.within(&Limits::ISSUE_5), "blowby 2 % is outside");
+        assert!(Accuracy::compare(&r, &r).unwrap().within(&Limits::ISSUE_5));
+    }
+
+    #[test]
+    fn a_reservoir_that_barely_flows_is_judged_against_the_pack() {
+        let r = rec(0.0, 1e5, 1.0, 2.0);
+        let mut b = r.clone();
+        b.reservoir_oil_kg[0][3] = 2e-9; // 100 % of a negligible reservoir
+        assert!(Accuracy::compare(&r, &b).unwrap().oil < 1e-7);
+        b.reservoir_oil_kg[0][0] = 2.03; // 1.5 % of the largest
+        assert!((Accuracy::compare(&r, &b).unwrap().oil - 0.015).abs() < 1e-9);
+    }
+
+    #[test]
+    fn refuses_records_of_different_samples() {
+        let mut b = rec(0.0, 1e5, 1.0, 2.0);
+        b.angle_deg.pop();
+        assert!(Accuracy::compare(&rec(0.0, 1e5, 1.0, 2.0), &b).is_err());
+    }
+}
