@@ -10,7 +10,10 @@
 //!
 //! Files, per ring `ring<i>_<name>_` (prefix of its `timeseries.csv` columns):
 //! `lift_twist`, `flank_clearance_film`, `flank_pressure`, `forces`, `moments`,
-//! `oil_accumulated`; for the pack: `region_pressures` and `region_pressures_log`.
+//! `oil_accumulated`, `groove_film` (the ring in its groove with the oil films at every
+//! profile angle), `groove_film_cycles_<angle>deg` (if profiles.csv holds that angle in
+//! several cycles); for the pack: `region_pressures`, `region_pressures_log` and, for a
+//! run of two or more cycles, `groove_filling`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -60,6 +63,8 @@ pub enum Kind {
     Dashed,
     /// A filled area down to zero, with its outline.
     Area,
+    /// A closed polygon (the points in order around it), filled, without outline.
+    Polygon,
 }
 
 /// One data series of a panel.
@@ -113,8 +118,15 @@ const CYCLE_RANGE: Option<(f64, f64)> = Some((0.0, 720.0));
 /// Palette index of black (totals, references).
 pub const BLACK_INDEX: usize = 10;
 
-/// Distinct line colours (Tableau 10), then black.
-const PALETTE: [RGBColor; 11] = [
+/// Palette index of the ring in the groove pictures (gold).
+pub const RING_INDEX: usize = 11;
+/// Palette index of the oil film in the groove pictures (green).
+pub const OIL_INDEX: usize = 12;
+/// Palette index of the piston (groove flanks) in the groove pictures (grey).
+pub const PISTON_INDEX: usize = 13;
+
+/// Distinct line colours (Tableau 10), then black, then the groove-picture colours.
+const PALETTE: [RGBColor; 14] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -126,6 +138,9 @@ const PALETTE: [RGBColor; 11] = [
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
     RGBColor(0, 0, 0),
+    RGBColor(240, 200, 40),
+    RGBColor(40, 160, 60),
+    RGBColor(150, 150, 150),
 ];
 
 fn color(i: usize) -> RGBColor {
@@ -347,11 +362,14 @@ where
             Kind::Area => chart
                 .draw_series(AreaSeries::new(pts, area_base, c.mix(0.35)).border_style(c))
                 .map_err(e)?,
+            Kind::Polygon => chart
+                .draw_series(std::iter::once(Polygon::new(pts, c.mix(0.75).filled())))
+                .map_err(e)?,
         };
         if !s.label.is_empty() {
             let kind = s.kind;
             anno.label(s.label.as_str()).legend(move |(x, y)| {
-                if kind == Kind::Area {
+                if matches!(kind, Kind::Area | Kind::Polygon) {
                     Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.mix(0.5).filled()).into_dyn()
                 } else {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)).into_dyn()
@@ -632,6 +650,15 @@ pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Fi
             &tag,
         ));
 
+        // 3b. the ring in its groove: oil films and gas channels at the profile angles
+        figs.extend(groove_film_figure(ts, &data.profiles, name, prefix, n)?);
+        figs.extend(groove_film_by_cycle_figures(
+            ts,
+            &data.profiles,
+            name,
+            prefix,
+        )?);
+
         // 4. force and moment balance
         let forces = [
             ("force_gas_upper", "gas, upper flank"),
@@ -769,6 +796,8 @@ pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Fi
             }],
         });
     }
+    // 7. groove filling over the run
+    figs.extend(groove_filling_figure(ts)?);
     Ok(figs)
 }
 
@@ -832,4 +861,400 @@ fn profile_figure(cells: &[ProfileCell], ring: &str, cycle: i64, name: &str, tag
         panels,
         columns: 1,
     }
+}
+
+/// The cells of `ring` at one sample (`cycle`, cycle angle within 1e-6 deg), by flank,
+/// each sorted from the ID (cell 0) to the OD: (upper, lower).
+pub fn flank_cells_at<'a>(
+    cells: &'a [ProfileCell],
+    ring: &str,
+    cycle: i64,
+    cycle_angle_deg: f64,
+) -> (Vec<&'a ProfileCell>, Vec<&'a ProfileCell>) {
+    let pick = |flank: &str| {
+        let mut v: Vec<&ProfileCell> = cells
+            .iter()
+            .filter(|c| {
+                c.ring == ring
+                    && c.cycle == cycle
+                    && c.flank == flank
+                    && (c.cycle_angle_deg - cycle_angle_deg).abs() < 1e-6
+            })
+            .collect();
+        v.sort_by_key(|c| c.cell);
+        v
+    };
+    (pick("upper"), pick("lower"))
+}
+
+/// The largest axial clearance (upper + lower at the same cell) of the given samples,
+/// µm; the height the ring is drawn with in [`groove_panel`] is derived from it.
+pub fn max_axial_clearance_um(samples: &[(Vec<&ProfileCell>, Vec<&ProfileCell>)]) -> f64 {
+    samples
+        .iter()
+        .flat_map(|(up, lo)| {
+            up.iter()
+                .zip(lo.iter())
+                .map(|(u, l)| (u.clearance_m + l.clearance_m) * 1e6)
+        })
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+}
+
+/// A closed polygon between a lower and an upper curve over the same x values.
+fn band(x: &[f64], lower: &[f64], upper: &[f64]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = x.iter().copied().zip(lower.iter().copied()).collect();
+    v.extend(x.iter().copied().zip(upper.iter().copied()).rev());
+    v
+}
+
+/// One picture of a ring in its groove (thesis Fig. 3-20 ... 3-57): radial position (mm,
+/// from the ring mid-width, ID left) against axial position (µm, 0 at the groove's lower
+/// flank at mid-width). The ring's lower flank is at `lift_um + twist_rad * x` (lift and
+/// twist applied); the ring is drawn `ring_drawn_um` high (not to scale); each groove
+/// flank lies its clearance (profiles.csv) away from the ring flank, so cuts, keystone
+/// and tilt show as the groove's shape. The oil film of each flank is drawn on the
+/// groove flank (green), the rest of the clearance is the gas channel (white); ring
+/// gold, piston grey. `None` if either flank has no cells.
+pub fn groove_panel(
+    upper: &[&ProfileCell],
+    lower: &[&ProfileCell],
+    (lift_um, twist_rad): (f64, f64),
+    ring_drawn_um: f64,
+    title: String,
+) -> Option<Panel> {
+    if upper.is_empty() || lower.is_empty() {
+        return None;
+    }
+    let xs = |c: &[&ProfileCell]| c.iter().map(|c| c.x_m * 1e3).collect::<Vec<f64>>();
+    let (xu, xl) = (xs(upper), xs(lower));
+    // ring flanks, µm (x in mm: twist [rad] * x [mm] * 1e3 = µm)
+    let ring_low = |x: f64| lift_um + twist_rad * x * 1e3;
+    let rl: Vec<f64> = xl.iter().map(|&x| ring_low(x)).collect();
+    let ru: Vec<f64> = xu.iter().map(|&x| ring_low(x) + ring_drawn_um).collect();
+    let um = |v: f64| v * 1e6;
+    // lower groove flank and the film on it
+    let gl: Vec<f64> = lower
+        .iter()
+        .zip(&rl)
+        .map(|(c, r)| r - um(c.clearance_m))
+        .collect();
+    let fl: Vec<f64> = lower
+        .iter()
+        .zip(&gl)
+        .map(|(c, g)| g + um(c.oil_film_m).clamp(0.0, um(c.clearance_m)))
+        .collect();
+    // upper groove flank and the film hanging from it
+    let gu: Vec<f64> = upper
+        .iter()
+        .zip(&ru)
+        .map(|(c, r)| r + um(c.clearance_m))
+        .collect();
+    let fu: Vec<f64> = upper
+        .iter()
+        .zip(&gu)
+        .map(|(c, g)| g - um(c.oil_film_m).clamp(0.0, um(c.clearance_m)))
+        .collect();
+    let lo = gl.iter().copied().fold(f64::MAX, f64::min);
+    let hi = gu.iter().copied().fold(f64::MIN, f64::max);
+    let metal = 0.12 * (hi - lo).max(1.0);
+    let below = vec![lo - metal; xl.len()];
+    let above = vec![hi + metal; xu.len()];
+    let poly = |points: Vec<(f64, f64)>, color: usize| Series {
+        label: String::new(),
+        points,
+        kind: Kind::Polygon,
+        color,
+    };
+    // the ring: its lower flank over the lower grid, its upper flank over the upper grid
+    let mut ring: Vec<(f64, f64)> = xl.iter().copied().zip(rl.iter().copied()).collect();
+    ring.extend(xu.iter().copied().zip(ru.iter().copied()).rev());
+    Some(Panel {
+        title,
+        x_label: "radial position from the ring mid-width (mm), ID left".into(),
+        y_label: "axial position (µm), ring height not to scale".into(),
+        series: vec![
+            poly(band(&xl, &below, &gl), PISTON_INDEX),
+            poly(band(&xl, &gl, &fl), OIL_INDEX),
+            poly(ring, RING_INDEX),
+            poly(band(&xu, &fu, &gu), OIL_INDEX),
+            poly(band(&xu, &gu, &above), PISTON_INDEX),
+        ],
+        log_y: false,
+        x_range: None,
+        y_zero: false,
+    })
+}
+
+/// Lift (µm) and twist (rad) of the ring with column prefix `prefix` at the unwrapped
+/// crank angle `crank_angle_deg`, interpolated linearly between time-series rows.
+pub fn ring_motion_at(
+    ts: &TimeSeries,
+    prefix: &str,
+    crank_angle_deg: f64,
+) -> Result<(f64, f64), CliError> {
+    let a = ts.column("crank_angle_deg")?;
+    let z = ts.column(&format!("{prefix}lift_m"))?;
+    let t = ts.column(&format!("{prefix}twist_rad"))?;
+    let k = a.partition_point(|&v| v < crank_angle_deg);
+    let at = |v: &[f64]| -> f64 {
+        if k == 0 {
+            v[0]
+        } else if k >= a.len() {
+            v[a.len() - 1]
+        } else {
+            let (a0, a1) = (a[k - 1], a[k]);
+            let w = if a1 > a0 {
+                (crank_angle_deg - a0) / (a1 - a0)
+            } else {
+                0.0
+            };
+            v[k - 1] + w * (v[k] - v[k - 1])
+        }
+    };
+    if a.is_empty() {
+        return Err(CliError::Plot(format!("{}: no rows", ts.path.display())));
+    }
+    Ok((at(z) * 1e6, at(t)))
+}
+
+/// Approximate factor by which the axial scale of a groove picture is stretched against
+/// the radial one, for a panel of `columns` x `rows` in a [`FIGURE_SIZE`] figure showing
+/// `x_span_mm` radially and `y_span_um` axially.
+pub fn axial_exaggeration(columns: usize, rows: usize, x_span_mm: f64, y_span_um: f64) -> f64 {
+    let w = f64::from(FIGURE_SIZE.0) / columns.max(1) as f64 - 110.0;
+    let h = (f64::from(FIGURE_SIZE.1) - 40.0) / rows.max(1) as f64 - 100.0;
+    // pixels per mm axially over pixels per mm radially
+    (h / (y_span_um * 1e-3)) / (w / x_span_mm)
+}
+
+/// The axial exaggeration of a figure of groove panels (see [`axial_exaggeration`]).
+pub fn figure_exaggeration(panels: &[Panel], columns: usize) -> f64 {
+    let rows = panels.len().div_ceil(columns.max(1)).max(1);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in panels
+        .iter()
+        .flat_map(|p| p.series.iter())
+        .flat_map(|s| s.points.iter())
+    {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+        y0 = y0.min(*y);
+        y1 = y1.max(*y);
+    }
+    if x1 <= x0 || y1 <= y0 {
+        return f64::NAN;
+    }
+    axial_exaggeration(columns, rows, x1 - x0, (y1 - y0) * 1.12)
+}
+
+/// Title suffix of the groove pictures: colours and the scales.
+pub fn groove_picture_note(ring_drawn_um: f64, exaggeration: f64) -> String {
+    format!(
+        "axial ×{exaggeration:.0}, ring drawn {ring_drawn_um:.0} µm high; gold ring, green oil, white gas"
+    )
+}
+
+/// Groove pictures of `ring` (time-series prefix `prefix`) at the given samples, one
+/// panel per sample, titled by `label`; the figure's title is `title` followed by the
+/// scales. `None` if no sample has cells.
+pub fn groove_figure(
+    ts: &TimeSeries,
+    cells: &[ProfileCell],
+    ring: &str,
+    prefix: &str,
+    samples: &[(i64, f64, String)],
+    name: &str,
+    title: &str,
+) -> Result<Option<Figure>, CliError> {
+    let found: Vec<_> = samples
+        .iter()
+        .map(|(c, a, _)| flank_cells_at(cells, ring, *c, *a))
+        .collect();
+    let drawn = (0.5 * max_axial_clearance_um(&found)).max(5.0);
+    let mut panels = Vec::new();
+    for ((_, _, label), (up, lo)) in samples.iter().zip(&found) {
+        let Some(first) = lo.first() else { continue };
+        let motion = ring_motion_at(ts, prefix, first.crank_angle_deg)?;
+        panels.extend(groove_panel(up, lo, motion, drawn, label.clone()));
+    }
+    if panels.is_empty() {
+        return Ok(None);
+    }
+    let columns = panel_columns(panels.len());
+    let note = groove_picture_note(drawn, figure_exaggeration(&panels, columns));
+    Ok(Some(Figure {
+        name: name.to_string(),
+        title: format!("{title} — {note}"),
+        columns,
+        panels,
+    }))
+}
+
+/// The profile angles of `ring` in cycle `cycle` of profiles.csv, in 1e-6 deg, sorted.
+fn profile_angles(cells: &[ProfileCell], ring: &str, cycle: i64) -> Vec<i64> {
+    let mut angles: Vec<i64> = cells
+        .iter()
+        .filter(|c| c.ring == ring && c.cycle == cycle)
+        .map(|c| (c.cycle_angle_deg * 1e6).round() as i64)
+        .collect();
+    angles.sort_unstable();
+    angles.dedup();
+    angles
+}
+
+/// The groove pictures of `ring` at every profile angle of cycle `cycle` (or, if that
+/// cycle has none, of the last cycle with profiles), one panel per angle.
+fn groove_film_figure(
+    ts: &TimeSeries,
+    cells: &[ProfileCell],
+    ring: &str,
+    prefix: &str,
+    cycle: i64,
+) -> Result<Option<Figure>, CliError> {
+    let mine = || cells.iter().filter(|c| c.ring == ring);
+    let use_cycle = if mine().any(|c| c.cycle == cycle) {
+        cycle
+    } else {
+        match mine().map(|c| c.cycle).max() {
+            Some(c) => c,
+            None => return Ok(None),
+        }
+    };
+    let samples: Vec<(i64, f64, String)> = profile_angles(cells, ring, use_cycle)
+        .into_iter()
+        .map(|a| {
+            let deg = a as f64 * 1e-6;
+            (use_cycle, deg, format!("{deg} deg"))
+        })
+        .collect();
+    groove_figure(
+        ts,
+        cells,
+        ring,
+        prefix,
+        &samples,
+        &format!("{prefix}groove_film"),
+        &format!("{ring} ring in its groove, cycle {use_cycle}"),
+    )
+}
+
+/// Columns of a grid of `n` panels: 1, 2 or 3.
+pub fn panel_columns(n: usize) -> usize {
+    match n {
+        0..=1 => 1,
+        2 | 4 => 2,
+        _ => 3,
+    }
+}
+
+/// For every profile angle found in more than one cycle of profiles.csv: the groove
+/// pictures of `ring` at that angle, one panel per cycle (thesis Fig. 4-36: the lower
+/// top-ring groove at 363 deg over the cycles of a transient). Named
+/// `<prefix>groove_film_cycles_<angle>deg`.
+fn groove_film_by_cycle_figures(
+    ts: &TimeSeries,
+    cells: &[ProfileCell],
+    ring: &str,
+    prefix: &str,
+) -> Result<Vec<Figure>, CliError> {
+    let mut by_angle: BTreeMap<i64, Vec<i64>> = BTreeMap::new();
+    for c in cells.iter().filter(|c| c.ring == ring) {
+        by_angle
+            .entry((c.cycle_angle_deg * 1e6).round() as i64)
+            .or_default()
+            .push(c.cycle);
+    }
+    let mut figs = Vec::new();
+    for (a, mut cycles) in by_angle {
+        cycles.sort_unstable();
+        cycles.dedup();
+        if cycles.len() < 2 {
+            continue;
+        }
+        let angle = a as f64 * 1e-6;
+        let samples: Vec<(i64, f64, String)> = cycles
+            .iter()
+            .map(|&c| (c, angle, format!("cycle {} (1-based)", c + 1)))
+            .collect();
+        figs.extend(groove_figure(
+            ts,
+            cells,
+            ring,
+            prefix,
+            &samples,
+            &format!("{prefix}groove_film_cycles_{angle:.0}deg"),
+            &format!("{ring} ring at {angle} deg, by cycle"),
+        )?);
+    }
+    Ok(figs)
+}
+
+/// Groove filling over the whole run (thesis Fig. 4-37, 4-38): each ring's groove oil
+/// (% of its groove-back volume, column `groove_oil_fill`) and the oil in its flank
+/// clearances (mg) against the cycle number (crank angle / 720 deg, 0 = start of the run).
+/// `None` if the run has fewer than two cycles or lacks the columns.
+fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
+    if ts.cycles()?.len() < 2 {
+        return Ok(None);
+    }
+    let rings = ts.rings();
+    let angle = ts.column("crank_angle_deg")?;
+    let mut fill = Vec::new();
+    let mut flank = Vec::new();
+    for (k, (prefix, name)) in rings.iter().enumerate() {
+        let f = format!("{prefix}groove_oil_fill");
+        if !ts.has(&f) {
+            return Ok(None);
+        }
+        let pts = |col: &str, scale: f64| -> Result<Vec<(f64, f64)>, CliError> {
+            let v = ts.column(col)?;
+            Ok(angle
+                .iter()
+                .zip(v)
+                .map(|(a, v)| (a / 720.0, scale * v))
+                .collect())
+        };
+        fill.push(Series {
+            label: name.clone(),
+            points: pts(&f, 100.0)?,
+            kind: Kind::Line,
+            color: k,
+        });
+        flank.push(Series {
+            label: name.clone(),
+            points: pts(&format!("{prefix}flank_oil_kg"), 1e6)?,
+            kind: Kind::Line,
+            color: k,
+        });
+    }
+    let panel = |title: &str, y: &str, series| Panel {
+        title: title.to_string(),
+        x_label: "cycle (crank angle / 720 deg from the start of the run)".into(),
+        y_label: y.to_string(),
+        series,
+        log_y: false,
+        x_range: None,
+        y_zero: true,
+    };
+    Ok(Some(Figure {
+        name: "groove_filling".into(),
+        title: format!(
+            "Groove oil over {} cycles (thesis Fig. 4-37, 4-38)",
+            ts.cycles()?.len()
+        ),
+        columns: 1,
+        panels: vec![
+            panel(
+                "groove oil (groove back), % of the groove-back volume",
+                "groove oil fill (%)",
+                fill,
+            ),
+            panel(
+                "oil in the flank clearances (both flanks)",
+                "flank oil (mg)",
+                flank,
+            ),
+        ],
+    }))
 }

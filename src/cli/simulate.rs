@@ -7,7 +7,7 @@
 //! `output.profile_crank_angles_deg`. The summary describes the last cycle.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
@@ -49,120 +49,138 @@ pub fn profile_offsets(angles_deg: &[f64], interval_deg: f64, per_cycle: u64) ->
     v
 }
 
-/// Run `ringpack simulate`.
-pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
-    if args.cycles == 0 {
+/// What [`run_to_dir`] reports while it runs.
+#[derive(Debug, Clone, Default)]
+pub struct RunProgress {
+    /// Advanced by one per input sample, if set (its message is left alone).
+    pub bar: Option<ProgressBar>,
+    /// Print one line per finished cycle to stderr (wall time, steps, blowby).
+    pub cycle_lines: bool,
+    /// Prefix of those lines (e.g. a case name).
+    pub label: String,
+}
+
+/// The result of [`run_to_dir`].
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// What was written to `summary.json`.
+    pub summary: RunSummary,
+    /// The simulation after the last sample.
+    pub simulation: Simulation,
+}
+
+/// Run `model` for `cycles` cycles and write `timeseries.csv`, `profiles.csv` and
+/// `summary.json` into `out` (created if missing). Profiles are written for the last
+/// cycle and for every cycle (0-based) in `profile_cycles`.
+pub fn run_to_dir(
+    model: &Model,
+    cycles: u32,
+    out: &Path,
+    profile_cycles: &[u32],
+    progress: &RunProgress,
+) -> Result<RunOutcome, CliError> {
+    if cycles == 0 {
         return Err(CliError::Usage("--cycles must be at least 1".into()));
     }
-    let Model { config, cycle } = args.model.load()?;
-    std::fs::create_dir_all(&args.out).map_err(|source| CliError::OutputDir {
-        path: args.out.clone(),
+    let Model { config, cycle } = model;
+    std::fs::create_dir_all(out).map_err(|source| CliError::OutputDir {
+        path: out.to_path_buf(),
         source,
     })?;
     let interval = config.output.input_interval_deg;
     let per_cycle = samples_per_cycle(interval);
     let every = ((config.output.output_interval_deg / interval).round() as u64).max(1);
-    let total = per_cycle * args.cycles as u64;
-    let last_start = per_cycle * (args.cycles as u64 - 1);
+    let total = per_cycle * cycles as u64;
     let offsets = profile_offsets(&config.output.profile_crank_angles_deg, interval, per_cycle);
+    let mut profile_starts: Vec<u64> = profile_cycles
+        .iter()
+        .filter(|&&c| c < cycles)
+        .chain(std::iter::once(&(cycles - 1)))
+        .map(|&c| c as u64 * per_cycle)
+        .collect();
+    profile_starts.sort_unstable();
+    profile_starts.dedup();
 
     let mut sim = Simulation::new(config.ring_pack.clone(), &config.solver);
-    let mut series = TimeSeriesWriter::create(&args.out.join("timeseries.csv"), &sim.pack)?;
-    let mut profiles = ProfileWriter::create(&args.out.join("profiles.csv"))?;
-
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let pb = ProgressBar::new(total);
-        if let Ok(style) = ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {percent:>3}% cycle {msg} (eta {eta})",
-        ) {
-            pb.set_style(style.progress_chars("=> "));
-        }
-        pb.set_message(format!("1/{}", args.cycles));
-        pb
-    });
+    let mut series = TimeSeriesWriter::create(&out.join("timeseries.csv"), &sim.pack)?;
+    let mut profiles = ProfileWriter::create(&out.join("profiles.csv"))?;
 
     let mut stats: Option<CycleStats> = None;
     let mut last: Option<CycleSummary> = None;
     let mut cycle_start_totals = sim.totals.clone();
-    let mut wall = Vec::with_capacity(args.cycles as usize);
+    let mut wall = Vec::with_capacity(cycles as usize);
     let mut timer = Instant::now();
     let mut write_error: Option<OutputError> = None;
-    let cycles = args.cycles;
 
-    let result = run_samples(
-        &mut sim,
-        &cycle,
-        interval,
-        0..total + 1,
-        |k, s, adv, sim| {
-            if write_error.is_some() {
+    let result = run_samples(&mut sim, cycle, interval, 0..total + 1, |k, s, adv, sim| {
+        if write_error.is_some() {
+            return;
+        }
+        let obs = &adv.observation;
+        if k % per_cycle == 0 {
+            if let Some(mut st) = stats.take() {
+                st.add(s, obs);
+                let summary = st.finish(sim);
+                let secs = timer.elapsed().as_secs_f64();
+                timer = Instant::now();
+                wall.push(secs);
+                let done = wall.len();
+                if progress.cycle_lines {
+                    eprintln!(
+                        "{}cycle {done}/{cycles}: {secs:.2} s wall, {} steps ({} rejected), \
+                             blowby {:.3} L/min",
+                        progress.label,
+                        summary.steps,
+                        summary.rejected_steps,
+                        summary.blowby_l_per_min
+                    );
+                }
+                last = Some(summary);
+            }
+            cycle_start_totals = sim.totals.clone();
+            if k < total {
+                stats = Some(CycleStats::start(sim, s, obs));
+            }
+        } else if let Some(st) = stats.as_mut() {
+            st.add(s, obs);
+        }
+        if k % every == 0 {
+            let acc = totals_since(&sim.totals, &cycle_start_totals);
+            let row = TimeSeriesRow {
+                sample: s,
+                cycle: cycle_index(s.crank_angle_rad),
+                cycle_angle_deg: cycle_angle_deg(s.crank_angle_rad),
+                observation: obs,
+                cycle_totals: &acc,
+            };
+            if let Err(e) = series.write_row(&row) {
+                write_error = Some(e);
                 return;
             }
-            let obs = &adv.observation;
-            if k % per_cycle == 0 {
-                if let Some(mut st) = stats.take() {
-                    st.add(s, obs);
-                    let summary = st.finish(sim);
-                    let secs = timer.elapsed().as_secs_f64();
-                    timer = Instant::now();
-                    wall.push(secs);
-                    let done = wall.len();
-                    match &bar {
-                        Some(pb) => pb.set_message(format!(
-                            "{}/{}",
-                            (done + 1).min(cycles as usize),
-                            cycles
-                        )),
-                        None => eprintln!(
-                            "cycle {done}/{cycles}: {secs:.2} s wall, {} steps ({} rejected), \
-                         blowby {:.3} L/min",
-                            summary.steps, summary.rejected_steps, summary.blowby_l_per_min
-                        ),
-                    }
-                    last = Some(summary);
-                }
-                cycle_start_totals = sim.totals.clone();
-                if k < total {
-                    stats = Some(CycleStats::start(sim, s, obs));
-                }
-            } else if let Some(st) = stats.as_mut() {
-                st.add(s, obs);
+        }
+        let start = (k / per_cycle) * per_cycle;
+        // the end sample of the last cycle belongs to it (offset per_cycle)
+        let (start, j) = if k == total && k > 0 {
+            (k - per_cycle, per_cycle)
+        } else {
+            (start, k - start)
+        };
+        if profile_starts.binary_search(&start).is_ok() && offsets.binary_search(&j).is_ok() {
+            if let Err(e) = profiles.write_profiles(
+                &sim.pack,
+                &sim.state,
+                s,
+                (start / per_cycle) as i64,
+                j as f64 * interval,
+            ) {
+                write_error = Some(e);
+                return;
             }
-            if k % every == 0 {
-                let acc = totals_since(&sim.totals, &cycle_start_totals);
-                let row = TimeSeriesRow {
-                    sample: s,
-                    cycle: cycle_index(s.crank_angle_rad),
-                    cycle_angle_deg: cycle_angle_deg(s.crank_angle_rad),
-                    observation: obs,
-                    cycle_totals: &acc,
-                };
-                if let Err(e) = series.write_row(&row) {
-                    write_error = Some(e);
-                    return;
-                }
-            }
-            if k >= last_start && offsets.binary_search(&(k - last_start)).is_ok() {
-                let j = k - last_start;
-                if let Err(e) = profiles.write_profiles(
-                    &sim.pack,
-                    &sim.state,
-                    s,
-                    cycles as i64 - 1,
-                    j as f64 * interval,
-                ) {
-                    write_error = Some(e);
-                    return;
-                }
-            }
-            if let Some(pb) = &bar {
-                pb.inc(1);
-            }
-        },
-    );
-    if let Some(pb) = &bar {
-        pb.finish_and_clear();
-    }
+        }
+        if let Some(pb) = &progress.bar {
+            pb.inc(1);
+        }
+    });
     if let Err(source) = result {
         let crank_angle_deg = sim
             .last_sample()
@@ -179,8 +197,41 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     profiles.finish()?;
     let last = last.ok_or_else(|| CliError::Usage("no complete cycle was run".into()))?;
     let summary = RunSummary::new(&sim, cycle.speed_rpm(), cycles, &wall, &last);
-    write_summary_json(&args.out.join("summary.json"), &summary)?;
-    print_summary(args, &summary, &sim);
+    write_summary_json(&out.join("summary.json"), &summary)?;
+    Ok(RunOutcome {
+        summary,
+        simulation: sim,
+    })
+}
+
+/// Run `ringpack simulate`.
+pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
+    if args.cycles == 0 {
+        return Err(CliError::Usage("--cycles must be at least 1".into()));
+    }
+    let model = args.model.load()?;
+    let per_cycle = samples_per_cycle(model.config.output.input_interval_deg);
+    let total = per_cycle * args.cycles as u64;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let pb = ProgressBar::new(total + 1);
+        if let Ok(style) =
+            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {percent:>3}% (eta {eta})")
+        {
+            pb.set_style(style.progress_chars("=> "));
+        }
+        pb
+    });
+    let progress = RunProgress {
+        cycle_lines: bar.is_none(),
+        bar,
+        label: String::new(),
+    };
+    let result = run_to_dir(&model, args.cycles, &args.out, &[], &progress);
+    if let Some(pb) = &progress.bar {
+        pb.finish_and_clear();
+    }
+    let outcome = result?;
+    print_summary(args, &outcome.summary, &outcome.simulation);
     Ok(())
 }
 

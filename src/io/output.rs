@@ -21,7 +21,9 @@
 //!   `upper_flank_in_kg_per_s`, `upper_flank_out_kg_per_s`, `lower_flank_in_kg_per_s`,
 //!   `lower_flank_out_kg_per_s`, the reservoir oil flows `oil_flow_<e>_kg_per_s` (into the
 //!   flanks) and their integrals since the cycle start `oil_accumulated_<e>_kg`,
-//!   `groove_oil_kg`, `groove_fill_rate_kg_per_s`, `flank_gas_kg`, `flank_oil_kg`;
+//!   `groove_oil_kg`, `groove_oil_fill` (the groove oil as a fraction of the groove-back
+//!   volume, as `initial_groove_oil_fill`), `groove_fill_rate_kg_per_s`, `flank_gas_kg`,
+//!   `flank_oil_kg`;
 //! - per unknown region (`groove_1`, `land_2`, ...): `<region>_pressure_pa`,
 //!   `<region>_gas_mass_kg`;
 //! - `cylinder_outflow_kg_per_s`, `blowby_kg_per_s`, `blowby_cycle_kg`,
@@ -161,6 +163,7 @@ pub fn timeseries_header(pack: &RingPack) -> Vec<String> {
         }
         for s in [
             "groove_oil_kg",
+            "groove_oil_fill",
             "groove_fill_rate_kg_per_s",
             "flank_gas_kg",
             "flank_oil_kg",
@@ -182,6 +185,26 @@ pub fn timeseries_header(pack: &RingPack) -> Vec<String> {
         h.push(s.to_string());
     }
     h
+}
+
+/// Per ring of `pack`, the oil mass that fills its whole groove back, kg: oil density
+/// times the groove-back volume (the volume `initial_groove_oil_fill` is a fraction of).
+pub fn groove_full_oil_kg(pack: &RingPack) -> Vec<f64> {
+    let rho = pack.params.oil.density_kg_per_m3;
+    pack.rings
+        .iter()
+        .map(|g| rho * g.groove_back_volume_m3)
+        .collect()
+}
+
+/// The groove oil `groove_oil_kg` as a fraction of `full_kg` (the `groove_oil_fill`
+/// column); NaN if `full_kg` is not positive.
+pub fn groove_oil_fill(groove_oil_kg: f64, full_kg: f64) -> f64 {
+    if full_kg > 0.0 {
+        groove_oil_kg / full_kg
+    } else {
+        f64::NAN
+    }
 }
 
 /// Everything one time-series row needs.
@@ -215,6 +238,8 @@ pub struct TimeSeriesWriter {
     out: BufWriter<File>,
     columns: usize,
     line: String,
+    /// Per ring, oil mass filling the whole groove back, kg (density x groove-back volume).
+    groove_full_oil_kg: Vec<f64>,
 }
 
 impl TimeSeriesWriter {
@@ -226,6 +251,7 @@ impl TimeSeriesWriter {
             out: create(path)?,
             columns: header.len(),
             line: String::new(),
+            groove_full_oil_kg: groove_full_oil_kg(pack),
         };
         w.line = header.join(",");
         w.flush_line()?;
@@ -291,6 +317,10 @@ impl TimeSeriesWriter {
                 .unwrap_or([0.0; 4]);
             acc.iter().for_each(|&v| f(v));
             f(r.groove_oil_kg);
+            f(groove_oil_fill(
+                r.groove_oil_kg,
+                self.groove_full_oil_kg.get(i).copied().unwrap_or(f64::NAN),
+            ));
             f(r.groove_fill_rate_kg_per_s);
             f(r.flank_gas_kg);
             f(r.flank_oil_kg);
@@ -422,6 +452,28 @@ pub fn write_summary_json(path: &Path, summary: &RunSummary) -> Result<(), Outpu
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::fixtures::hd_diesel_pack;
+
+    #[test]
+    fn groove_oil_fill_is_the_fraction_of_the_groove_back_volume() {
+        let params = hd_diesel_pack();
+        let pack = RingPack::new(params.clone(), 8);
+        let full = groove_full_oil_kg(&pack);
+        assert_eq!(full.len(), pack.rings.len());
+        let rho = params.oil.density_kg_per_m3;
+        for (i, g) in pack.rings.iter().enumerate() {
+            assert!(full[i] > 0.0);
+            // the initial oil is `initial_groove_oil_fill` of the groove back
+            let fill = groove_oil_fill(rho * g.initial_oil_volume_m3, full[i]);
+            let want = params.rings[i].initial_groove_oil_fill;
+            assert!((fill - want).abs() < 1e-12, "ring {i}: {fill} vs {want}");
+        }
+        assert!(groove_oil_fill(1.0, 0.0).is_nan());
+        let h = timeseries_header(&pack);
+        let name = &params.ring_names[0];
+        let at = |c: &str| h.iter().position(|x| *x == format!("ring1_{name}_{c}"));
+        assert_eq!(at("groove_oil_fill"), at("groove_oil_kg").map(|k| k + 1));
+    }
 
     #[test]
     fn floats_round_trip() {
