@@ -1,6 +1,7 @@
 //! The `ringpack` command line: `simulate` (an offline run writing time series, flank
 //! profiles and a summary), `plot` (figures of a `simulate` output directory) and
-//! `bench` (seconds per cycle and the cost split of a step).
+//! `bench` (seconds per cycle and the cost split of a step) and `study` (the thesis'
+//! case studies).
 //!
 //! Every failure (configuration, trace, solver, output) is a [`CliError`]; the binary
 //! prints it and exits with code 2 ([`EXIT_FAILURE`]). Usage errors exit with code 2 too
@@ -21,6 +22,7 @@ use crate::run::simulation::SimError;
 pub mod bench;
 pub mod plot;
 pub mod simulate;
+pub mod study;
 
 /// Exit code of every failure.
 pub const EXIT_FAILURE: u8 = 2;
@@ -52,6 +54,10 @@ pub enum Command {
     /// twist, flank clearances and oil films, flank pressures, force and moment
     /// balances, region pressures, accumulated reservoir oil.
     Plot(plot::PlotArgs),
+    /// Run one of the thesis' case studies (`--list` names them): every case as a
+    /// `simulate` output directory with its figures, a study table (CSV, JSON) and
+    /// comparison figures across the cases.
+    Study(study::StudyArgs),
 }
 
 /// Options shared by the subcommands: which model to run.
@@ -163,6 +169,7 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Plot(args) => plot::run(&args),
+        Command::Study(args) => study::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1055,28 +1055,42 @@ pub fn groove_picture_note(ring_drawn_um: f64, exaggeration: f64) -> String {
     )
 }
 
-/// Groove pictures of `ring` (time-series prefix `prefix`) at the given samples, one
-/// panel per sample, titled by `label`; the figure's title is `title` followed by the
-/// scales. `None` if no sample has cells.
+/// One groove picture to draw: the run's time series and profiles, the sample
+/// (cycle, cycle angle in deg) and the panel title.
+#[derive(Debug, Clone, Copy)]
+pub struct GrooveSample<'a> {
+    /// The run's time series (for lift and twist).
+    pub timeseries: &'a TimeSeries,
+    /// The run's profiles.
+    pub profiles: &'a [ProfileCell],
+    /// Cycle (0-based).
+    pub cycle: i64,
+    /// Angle within the cycle, deg.
+    pub cycle_angle_deg: f64,
+    /// Panel title.
+    pub label: &'a str,
+}
+
+/// Groove pictures of `ring` (time-series prefix `prefix`) at the given samples (of one
+/// run or several), one panel per sample, all with the same drawn ring height; the
+/// figure's title is `title` followed by the scales. `None` if no sample has cells.
 pub fn groove_figure(
-    ts: &TimeSeries,
-    cells: &[ProfileCell],
+    samples: &[GrooveSample],
     ring: &str,
     prefix: &str,
-    samples: &[(i64, f64, String)],
     name: &str,
     title: &str,
 ) -> Result<Option<Figure>, CliError> {
     let found: Vec<_> = samples
         .iter()
-        .map(|(c, a, _)| flank_cells_at(cells, ring, *c, *a))
+        .map(|g| flank_cells_at(g.profiles, ring, g.cycle, g.cycle_angle_deg))
         .collect();
     let drawn = (0.5 * max_axial_clearance_um(&found)).max(5.0);
     let mut panels = Vec::new();
-    for ((_, _, label), (up, lo)) in samples.iter().zip(&found) {
+    for (g, (up, lo)) in samples.iter().zip(&found) {
         let Some(first) = lo.first() else { continue };
-        let motion = ring_motion_at(ts, prefix, first.crank_angle_deg)?;
-        panels.extend(groove_panel(up, lo, motion, drawn, label.clone()));
+        let motion = ring_motion_at(g.timeseries, prefix, first.crank_angle_deg)?;
+        panels.extend(groove_panel(up, lo, motion, drawn, g.label.to_string()));
     }
     if panels.is_empty() {
         return Ok(None);
@@ -1121,19 +1135,27 @@ fn groove_film_figure(
             None => return Ok(None),
         }
     };
-    let samples: Vec<(i64, f64, String)> = profile_angles(cells, ring, use_cycle)
+    let labels: Vec<(f64, String)> = profile_angles(cells, ring, use_cycle)
         .into_iter()
         .map(|a| {
             let deg = a as f64 * 1e-6;
-            (use_cycle, deg, format!("{deg} deg"))
+            (deg, format!("{deg} deg"))
+        })
+        .collect();
+    let samples: Vec<GrooveSample> = labels
+        .iter()
+        .map(|(deg, label)| GrooveSample {
+            timeseries: ts,
+            profiles: cells,
+            cycle: use_cycle,
+            cycle_angle_deg: *deg,
+            label,
         })
         .collect();
     groove_figure(
-        ts,
-        cells,
+        &samples,
         ring,
         prefix,
-        &samples,
         &format!("{prefix}groove_film"),
         &format!("{ring} ring in its groove, cycle {use_cycle}"),
     )
@@ -1173,16 +1195,25 @@ fn groove_film_by_cycle_figures(
             continue;
         }
         let angle = a as f64 * 1e-6;
-        let samples: Vec<(i64, f64, String)> = cycles
+        let labels: Vec<String> = cycles
             .iter()
-            .map(|&c| (c, angle, format!("cycle {} (1-based)", c + 1)))
+            .map(|&c| format!("cycle {} (1-based)", c + 1))
+            .collect();
+        let samples: Vec<GrooveSample> = cycles
+            .iter()
+            .zip(&labels)
+            .map(|(&c, label)| GrooveSample {
+                timeseries: ts,
+                profiles: cells,
+                cycle: c,
+                cycle_angle_deg: angle,
+                label,
+            })
             .collect();
         figs.extend(groove_figure(
-            ts,
-            cells,
+            &samples,
             ring,
             prefix,
-            &samples,
             &format!("{prefix}groove_film_cycles_{angle:.0}deg"),
             &format!("{ring} ring at {angle} deg, by cycle"),
         )?);
