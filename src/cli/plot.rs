@@ -228,8 +228,11 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
+    // about 0.5 em per character: shrink long titles to the width
+    let chars = fig.title.chars().count().max(1) as f64;
+    let size = (2.0 * f64::from(root.dim_in_pixel().0) / chars).clamp(12.0, 26.0);
     let body = root
-        .titled(&fig.title, ("sans-serif", 26))
+        .titled(&fig.title, ("sans-serif", size))
         .map_err(|e| e.to_string())?;
     let cols = fig.columns.max(1);
     let rows = fig.panels.len().div_ceil(cols).max(1);
@@ -887,15 +890,14 @@ pub fn flank_cells_at<'a>(
     (pick("upper"), pick("lower"))
 }
 
-/// The largest axial clearance (upper + lower at the same cell) of the given samples,
-/// µm; the height the ring is drawn with in [`groove_panel`] is derived from it.
+/// The largest axial clearance (upper + lower at the same cell; one flank if the other
+/// has no cells) of the given samples, µm; the height the ring is drawn with in [`groove_panel`] is derived from it.
 pub fn max_axial_clearance_um(samples: &[(Vec<&ProfileCell>, Vec<&ProfileCell>)]) -> f64 {
+    let h = |c: Option<&&ProfileCell>| c.map_or(0.0, |c| c.clearance_m);
     samples
         .iter()
         .flat_map(|(up, lo)| {
-            up.iter()
-                .zip(lo.iter())
-                .map(|(u, l)| (u.clearance_m + l.clearance_m) * 1e6)
+            (0..up.len().max(lo.len())).map(|j| (h(up.get(j)) + h(lo.get(j))) * 1e6)
         })
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max)
@@ -915,7 +917,8 @@ fn band(x: &[f64], lower: &[f64], upper: &[f64]) -> Vec<(f64, f64)> {
 /// flank lies its clearance (profiles.csv) away from the ring flank, so cuts, keystone
 /// and tilt show as the groove's shape. The oil film of each flank is drawn on the
 /// groove flank (green), the rest of the clearance is the gas channel (white); ring
-/// gold, piston grey. `None` if either flank has no cells.
+/// gold, piston grey. An empty `upper` or `lower` leaves that flank out (a picture of
+/// one flank, as the thesis draws them). `None` if both are empty.
 pub fn groove_panel(
     upper: &[&ProfileCell],
     lower: &[&ProfileCell],
@@ -923,15 +926,23 @@ pub fn groove_panel(
     ring_drawn_um: f64,
     title: String,
 ) -> Option<Panel> {
-    if upper.is_empty() || lower.is_empty() {
+    if upper.is_empty() && lower.is_empty() {
         return None;
     }
     let xs = |c: &[&ProfileCell]| c.iter().map(|c| c.x_m * 1e3).collect::<Vec<f64>>();
     let (xu, xl) = (xs(upper), xs(lower));
+    // the ring's lower flank is drawn over the lower grid, its upper over the upper one
+    let (x_ring_lo, x_ring_up) = (
+        if xl.is_empty() { &xu } else { &xl },
+        if xu.is_empty() { &xl } else { &xu },
+    );
     // ring flanks, µm (x in mm: twist [rad] * x [mm] * 1e3 = µm)
     let ring_low = |x: f64| lift_um + twist_rad * x * 1e3;
-    let rl: Vec<f64> = xl.iter().map(|&x| ring_low(x)).collect();
-    let ru: Vec<f64> = xu.iter().map(|&x| ring_low(x) + ring_drawn_um).collect();
+    let rl: Vec<f64> = x_ring_lo.iter().map(|&x| ring_low(x)).collect();
+    let ru: Vec<f64> = x_ring_up
+        .iter()
+        .map(|&x| ring_low(x) + ring_drawn_um)
+        .collect();
     let um = |v: f64| v * 1e6;
     // lower groove flank and the film on it
     let gl: Vec<f64> = lower
@@ -955,31 +966,38 @@ pub fn groove_panel(
         .zip(&gu)
         .map(|(c, g)| g - um(c.oil_film_m).clamp(0.0, um(c.clearance_m)))
         .collect();
-    let lo = gl.iter().copied().fold(f64::MAX, f64::min);
-    let hi = gu.iter().copied().fold(f64::MIN, f64::max);
+    let lo = gl.iter().chain(&rl).copied().fold(f64::MAX, f64::min);
+    let hi = gu.iter().chain(&ru).copied().fold(f64::MIN, f64::max);
     let metal = 0.12 * (hi - lo).max(1.0);
-    let below = vec![lo - metal; xl.len()];
-    let above = vec![hi + metal; xu.len()];
     let poly = |points: Vec<(f64, f64)>, color: usize| Series {
         label: String::new(),
         points,
         kind: Kind::Polygon,
         color,
     };
-    // the ring: its lower flank over the lower grid, its upper flank over the upper grid
-    let mut ring: Vec<(f64, f64)> = xl.iter().copied().zip(rl.iter().copied()).collect();
-    ring.extend(xu.iter().copied().zip(ru.iter().copied()).rev());
+    let mut ring: Vec<(f64, f64)> = x_ring_lo.iter().copied().zip(rl.iter().copied()).collect();
+    ring.extend(x_ring_up.iter().copied().zip(ru.iter().copied()).rev());
+    let mut series = Vec::new();
+    if !lower.is_empty() {
+        series.push(poly(
+            band(&xl, &vec![lo - metal; xl.len()], &gl),
+            PISTON_INDEX,
+        ));
+        series.push(poly(band(&xl, &gl, &fl), OIL_INDEX));
+    }
+    series.push(poly(ring, RING_INDEX));
+    if !upper.is_empty() {
+        series.push(poly(band(&xu, &fu, &gu), OIL_INDEX));
+        series.push(poly(
+            band(&xu, &gu, &vec![hi + metal; xu.len()]),
+            PISTON_INDEX,
+        ));
+    }
     Some(Panel {
         title,
         x_label: "radial position from the ring mid-width (mm), ID left".into(),
         y_label: "axial position (µm), ring height not to scale".into(),
-        series: vec![
-            poly(band(&xl, &below, &gl), PISTON_INDEX),
-            poly(band(&xl, &gl, &fl), OIL_INDEX),
-            poly(ring, RING_INDEX),
-            poly(band(&xu, &fu, &gu), OIL_INDEX),
-            poly(band(&xu, &gu, &above), PISTON_INDEX),
-        ],
+        series,
         log_y: false,
         x_range: None,
         y_zero: false,
@@ -1078,17 +1096,28 @@ pub fn groove_figure(
     samples: &[GrooveSample],
     ring: &str,
     prefix: &str,
+    flank: Option<&str>,
     name: &str,
     title: &str,
 ) -> Result<Option<Figure>, CliError> {
     let found: Vec<_> = samples
         .iter()
-        .map(|g| flank_cells_at(g.profiles, ring, g.cycle, g.cycle_angle_deg))
+        .map(|g| {
+            let (mut up, mut lo) = flank_cells_at(g.profiles, ring, g.cycle, g.cycle_angle_deg);
+            match flank {
+                Some("upper") => lo.clear(),
+                Some("lower") => up.clear(),
+                _ => {}
+            }
+            (up, lo)
+        })
         .collect();
     let drawn = (0.5 * max_axial_clearance_um(&found)).max(5.0);
     let mut panels = Vec::new();
     for (g, (up, lo)) in samples.iter().zip(&found) {
-        let Some(first) = lo.first() else { continue };
+        let Some(first) = lo.first().or(up.first()) else {
+            continue;
+        };
         let motion = ring_motion_at(g.timeseries, prefix, first.crank_angle_deg)?;
         panels.extend(groove_panel(up, lo, motion, drawn, g.label.to_string()));
     }
@@ -1156,6 +1185,7 @@ fn groove_film_figure(
         &samples,
         ring,
         prefix,
+        None,
         &format!("{prefix}groove_film"),
         &format!("{ring} ring in its groove, cycle {use_cycle}"),
     )
@@ -1214,6 +1244,7 @@ fn groove_film_by_cycle_figures(
             &samples,
             ring,
             prefix,
+            None,
             &format!("{prefix}groove_film_cycles_{angle:.0}deg"),
             &format!("{ring} ring at {angle} deg, by cycle"),
         )?);

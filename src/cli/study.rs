@@ -1016,11 +1016,9 @@ pub fn comparison_figures(
                 &samples,
                 &ring,
                 &prefix,
+                Some(study.focus_flank),
                 &format!("compare_groove_film_{deg:.0}deg"),
-                &format!(
-                    "{ring} ring ({} flank of interest) at {deg} deg",
-                    study.focus_flank
-                ),
+                &format!("{ring} ring, {} flank, at {deg} deg", study.focus_flank),
             )?);
         }
     }
