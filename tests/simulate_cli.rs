@@ -102,6 +102,7 @@ fn simulate_writes_timeseries_profiles_and_summary() {
             "lower_flank_in_kg_per_s",
             "lower_flank_out_kg_per_s",
             "groove_oil_kg",
+            "groove_oil_fill",
             "groove_fill_rate_kg_per_s",
         ] {
             required.push(format!("{p}{s}"));

@@ -996,7 +996,7 @@ pub fn groove_panel(
     Some(Panel {
         title,
         x_label: "radial position from the ring mid-width (mm), ID left".into(),
-        y_label: "axial position (µm), ring height not to scale".into(),
+        y_label: "axial (µm)".into(),
         series,
         log_y: false,
         x_range: None,
@@ -1069,7 +1069,7 @@ pub fn figure_exaggeration(panels: &[Panel], columns: usize) -> f64 {
 /// Title suffix of the groove pictures: colours and the scales.
 pub fn groove_picture_note(ring_drawn_um: f64, exaggeration: f64) -> String {
     format!(
-        "axial ×{exaggeration:.0}, ring drawn {ring_drawn_um:.0} µm high; gold ring, green oil, white gas"
+        "axial ×{exaggeration:.0}; ring drawn {ring_drawn_um:.0} µm high, not to scale; gold ring, green oil, white gas"
     )
 }
 
@@ -1302,8 +1302,8 @@ fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
     Ok(Some(Figure {
         name: "groove_filling".into(),
         title: format!(
-            "Groove oil over {} cycles (thesis Fig. 4-37, 4-38)",
-            ts.cycles()?.len()
+            "Groove oil over {:.0} cycles (thesis Fig. 4-37, 4-38)",
+            (angle.last().copied().unwrap_or(0.0) - angle.first().copied().unwrap_or(0.0)) / 720.0
         ),
         columns: 1,
         panels: vec![
