@@ -1320,3 +1320,113 @@ fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
         ],
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(flank: &str, j: usize, x_m: f64, h_m: f64, film_m: f64) -> ProfileCell {
+        ProfileCell {
+            cycle: 0,
+            crank_angle_deg: 90.0,
+            cycle_angle_deg: 90.0,
+            ring: "top".into(),
+            flank: flank.into(),
+            cell: j,
+            x_m,
+            clearance_m: h_m,
+            oil_fraction: film_m / h_m,
+            oil_film_m: film_m,
+            pressure_pa: 1e5,
+        }
+    }
+
+    /// The y values of polygon `k` at its first and last point of the lower edge.
+    fn poly(p: &Panel, k: usize) -> &[(f64, f64)] {
+        &p.series[k].points
+    }
+
+    #[test]
+    fn groove_panel_places_groove_film_and_ring() {
+        // two cells at x = -1 mm and +1 mm; lower clearance 10 µm, film 4 µm; upper
+        // clearance 20 µm, film 5 µm; ring lifted 10 µm, twist 1 mrad (OD up)
+        let lower = [
+            cell("lower", 0, -1e-3, 9e-6, 4e-6),
+            cell("lower", 1, 1e-3, 11e-6, 4e-6),
+        ];
+        let upper = [
+            cell("upper", 0, -1e-3, 20e-6, 5e-6),
+            cell("upper", 1, 1e-3, 20e-6, 5e-6),
+        ];
+        let lo: Vec<&ProfileCell> = lower.iter().collect();
+        let up: Vec<&ProfileCell> = upper.iter().collect();
+        let p = groove_panel(&up, &lo, (10.0, 1e-3), 50.0, "t".into()).expect("panel");
+        assert_eq!(p.series.len(), 5);
+        assert!(p.series.iter().all(|s| s.kind == Kind::Polygon));
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        // ring lower flank: 10 + 1e-3 * x[mm] * 1e3 = 9 at -1 mm, 11 at +1 mm
+        let ring = poly(&p, 2);
+        assert!(near(ring[0].1, 9.0) && near(ring[1].1, 11.0), "{ring:?}");
+        // groove lower flank = ring - clearance = 0 at both cells (flat groove)
+        let film = poly(&p, 1);
+        assert!(near(film[0].1, 0.0) && near(film[1].1, 0.0), "{film:?}");
+        // film top at 4 µm (listed in reverse on the way back)
+        assert!(near(film[2].1, 4.0) && near(film[3].1, 4.0), "{film:?}");
+        // ring top = lower flank + 50; groove upper flank 20 µm above; film hangs 5 µm
+        assert!(near(ring[2].1, 61.0) && near(ring[3].1, 59.0), "{ring:?}");
+        let up_film = poly(&p, 3);
+        assert!(
+            near(up_film[0].1, 74.0) && near(up_film[1].1, 76.0),
+            "{up_film:?}"
+        );
+        assert!(
+            near(up_film[2].1, 81.0) && near(up_film[3].1, 79.0),
+            "{up_film:?}"
+        );
+        // one flank only: no upper polygons
+        let p = groove_panel(&[], &lo, (10.0, 0.0), 50.0, "t".into()).expect("panel");
+        assert_eq!(p.series.len(), 3);
+        assert!(groove_panel(&[], &[], (0.0, 0.0), 1.0, "t".into()).is_none());
+    }
+
+    #[test]
+    fn film_is_clamped_to_the_clearance() {
+        let lower = [cell("lower", 0, 0.0, 5e-6, 7e-6)];
+        let lo: Vec<&ProfileCell> = lower.iter().collect();
+        let p = groove_panel(&[], &lo, (5.0, 0.0), 10.0, "t".into()).expect("panel");
+        let film = poly(&p, 1);
+        assert!((film[1].1 - 5.0).abs() < 1e-9, "{film:?}");
+    }
+
+    #[test]
+    fn ring_motion_is_interpolated_between_rows() {
+        let dir = std::env::temp_dir().join(format!("ringpack_plot_{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&dir);
+        let path = dir.join("ts.csv");
+        let _ = std::fs::write(
+            &path,
+            "crank_angle_deg,cycle,ring1_top_lift_m,ring1_top_twist_rad\n\
+             0,0,1e-6,0.001\n1,0,3e-6,0.003\n",
+        );
+        let ts = TimeSeries::read(&path).expect("reads");
+        let (z, t) = ring_motion_at(&ts, "ring1_top_", 0.25).expect("motion");
+        assert!(
+            (z - 1.5).abs() < 1e-9 && (t - 0.0015).abs() < 1e-12,
+            "{z} {t}"
+        );
+        let (z, _) = ring_motion_at(&ts, "ring1_top_", 5.0).expect("motion");
+        assert!((z - 3.0).abs() < 1e-9);
+        assert!(ring_motion_at(&ts, "ring2_x_", 0.5).is_err());
+    }
+
+    #[test]
+    fn exaggeration_is_the_ratio_of_pixel_scales() {
+        // a 1 x 1 grid: plot 1090 x 660 px; 4 mm radially over 100 µm axially:
+        // (660 / 0.1) / (1090 / 4) = 24.2
+        let e = axial_exaggeration(1, 1, 4.0, 100.0);
+        assert!((e - 6600.0 / 272.5).abs() < 1e-9, "{e}");
+        assert_eq!(panel_columns(1), 1);
+        assert_eq!(panel_columns(4), 2);
+        assert_eq!(panel_columns(7), 3);
+    }
+}

@@ -52,8 +52,10 @@ pub fn profile_offsets(angles_deg: &[f64], interval_deg: f64, per_cycle: u64) ->
 /// What [`run_to_dir`] reports while it runs.
 #[derive(Debug, Clone, Default)]
 pub struct RunProgress {
-    /// Advanced by one per input sample, if set (its message is left alone).
+    /// Advanced by one per input sample, if set.
     pub bar: Option<ProgressBar>,
+    /// Set the bar's message to `<cycle>/<cycles>` at every cycle start.
+    pub cycle_message: bool,
     /// Print one line per finished cycle to stderr (wall time, steps, blowby).
     pub cycle_lines: bool,
     /// Prefix of those lines (e.g. a case name).
@@ -214,14 +216,16 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let total = per_cycle * args.cycles as u64;
     let bar = std::io::stderr().is_terminal().then(|| {
         let pb = ProgressBar::new(total + 1);
-        if let Ok(style) =
-            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {percent:>3}% (eta {eta})")
-        {
+        if let Ok(style) = ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {percent:>3}% cycle {msg} (eta {eta})",
+        ) {
             pb.set_style(style.progress_chars("=> "));
         }
+        pb.set_message(format!("1/{}", args.cycles));
         pb
     });
     let progress = RunProgress {
+        cycle_message: true,
         cycle_lines: bar.is_none(),
         bar,
         label: String::new(),

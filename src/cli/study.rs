@@ -500,6 +500,7 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
                 let (overrides, model) = &models[k];
                 let progress = RunProgress {
                     bar: bar.clone(),
+                    cycle_message: false,
                     cycle_lines: !terminal,
                     label: format!("{}: ", case.name),
                 };
