@@ -3,12 +3,14 @@
 //! - [`msgs`]: the message types (`ringpack_msgs`, `std_msgs`, `diagnostic_msgs`), CDR-exact.
 //! - [`cdr`]: the bytes those messages have on the wire.
 //! - [`args`]: the `--ros-args` command line and ROS 2 name resolution.
+//! - [`bag`]: rosbag2 recordings of the node's topics (message definitions, [`bag::Recorder`]).
 //! - [`context`]: DDS participants restricted to loopback unless asked otherwise.
 //! - [`node`]: the co-simulation node (`ringpack-node`).
 //! - [`publisher`]: the scripted engine-cycle publisher (`engine-cycle-publisher`).
 //! - [`topics`]: the default topic names (relative, so that `__ns` moves them all).
 
 pub mod args;
+pub mod bag;
 pub mod cdr;
 pub mod context;
 pub mod msgs;
