@@ -277,6 +277,14 @@ pub fn stamp_ns(t: Time) -> u64 {
     u64::try_from(t.to_nanos()).unwrap_or(0)
 }
 
+/// A message serialised by [`Recorder::encode`], not yet written.
+#[derive(Debug, Clone)]
+pub struct Encoded {
+    topic: TopicId,
+    publish_time_ns: u64,
+    bytes: Vec<u8>,
+}
+
 /// A bag recording every topic of one node.
 #[derive(Debug)]
 pub struct Recorder {
@@ -349,13 +357,33 @@ impl Recorder {
         msg: &M,
         log_time_ns: u64,
     ) -> Result<(), RecordError> {
+        let e = self.encode(topic, msg)?;
+        self.write(e, log_time_ns)
+    }
+
+    /// Serialises `msg` for the topic of relative default name `topic`, to be written later
+    /// with [`Self::write`] (so a message can be recorded only once it was published, which
+    /// consumes it).
+    pub fn encode<M: Serialize + Stamped>(
+        &self,
+        topic: &str,
+        msg: &M,
+    ) -> Result<Encoded, RecordError> {
         let id = *self
             .ids
             .get(topic)
             .ok_or_else(|| RecordError::UnknownTopic(topic.to_string()))?;
-        let bytes = to_wire(msg)?;
+        Ok(Encoded {
+            topic: id,
+            publish_time_ns: stamp_ns(msg.stamp()),
+            bytes: to_wire(msg)?,
+        })
+    }
+
+    /// Writes an [`Encoded`] message with `log_time_ns` (ns since the epoch).
+    pub fn write(&mut self, e: Encoded, log_time_ns: u64) -> Result<(), RecordError> {
         self.bag
-            .write(id, log_time_ns, stamp_ns(msg.stamp()), &bytes)?;
+            .write(e.topic, log_time_ns, e.publish_time_ns, &e.bytes)?;
         Ok(())
     }
 

@@ -79,6 +79,8 @@ pub enum Reason {
     Overflow,
     /// A run-time parameter change was applied.
     ParameterChange,
+    /// The recording (`node.record_path`) could not be created or written; it stopped.
+    RecordFailure,
 }
 
 impl Reason {
@@ -100,6 +102,7 @@ impl Reason {
             Self::ModelFailure => "model_failure",
             Self::Overflow => "pending_overflow",
             Self::ParameterChange => "parameter_change",
+            Self::RecordFailure => "record_failed",
         }
     }
 }

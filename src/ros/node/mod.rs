@@ -34,6 +34,7 @@ use serde::Serialize;
 
 use crate::io::config::Config;
 use crate::ros::args::{yaml_to_parameter_value, NameResolver, RosArgs};
+use crate::ros::bag::{now_ns, Encoded, RecordError, Recorder, Stamped};
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::ros::msgs::std_msgs::Header;
@@ -138,6 +139,11 @@ pub struct RunSummary {
     pub blowby_mean_l_per_min: f64,
     /// Publishes that failed.
     pub publish_failures: u64,
+    /// The recording (`node.record_path`), if one was made: its directory and the messages
+    /// in it. `recording_error` says why it stopped early or could not be finished.
+    pub recording: Option<(std::path::PathBuf, u64)>,
+    /// The recording failure, if any (the recording stopped there).
+    pub recording_error: Option<String>,
 }
 
 impl std::fmt::Display for RunSummary {
@@ -165,7 +171,112 @@ impl std::fmt::Display for RunSummary {
             "  blowby          {:.6e} kg total, mean {:.3} L/min (0 degC, 1 atm)",
             self.blowby_total_kg, self.blowby_mean_l_per_min
         )?;
-        write!(f, "  publish errors  {}", self.publish_failures)
+        write!(f, "  publish errors  {}", self.publish_failures)?;
+        if let Some((dir, n)) = &self.recording {
+            write!(f, "\n  recording       {n} messages in {}", dir.display())?;
+        }
+        if let Some(e) = &self.recording_error {
+            write!(f, "\n  recording error {e}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The node's own recording (`node.record_path`): every input received and every output
+/// published. A failure never stops the node: the recording is closed (best effort), the
+/// failure is kept for one `record_failed` diagnostic, and nothing more is recorded.
+#[derive(Debug, Default)]
+struct Recording {
+    recorder: Option<Recorder>,
+    dir: Option<std::path::PathBuf>,
+    written: u64,
+    /// A failure not yet reported on `/diagnostics`.
+    pending: Option<String>,
+    /// The first failure, for the run summary.
+    error: Option<String>,
+}
+
+impl Recording {
+    fn start(settings: &NodeSettings, resolver: &NameResolver) -> Self {
+        let mut r = Self::default();
+        if settings.record_path.is_empty() {
+            return r;
+        }
+        let dir = std::path::PathBuf::from(&settings.record_path);
+        r.dir = Some(dir.clone());
+        match Recorder::create(&dir, resolver, settings.history_depth) {
+            Ok(rec) => r.recorder = Some(rec),
+            Err(e) => r.fail(e),
+        }
+        r
+    }
+
+    fn fail(&mut self, e: RecordError) {
+        let dir = self
+            .dir
+            .as_ref()
+            .map_or(String::new(), |d| d.display().to_string());
+        let mut text = format!(
+            "{}: node.record_path {dir}: {e}; recording stopped",
+            Reason::RecordFailure.code()
+        );
+        if let Some(rec) = self.recorder.take() {
+            self.written = rec.message_count();
+            if let Err(e2) = rec.finish() {
+                text.push_str(&format!(" (and closing it failed: {e2})"));
+            }
+        }
+        eprintln!("ringpack-node: {text}");
+        self.error.get_or_insert_with(|| text.clone());
+        self.pending = Some(text);
+    }
+
+    fn encode<M: Serialize + Stamped>(&mut self, topic: &str, m: &M) -> Option<Encoded> {
+        let r = self.recorder.as_ref()?.encode(topic, m);
+        match r {
+            Ok(e) => Some(e),
+            Err(e) => {
+                self.fail(e);
+                None
+            }
+        }
+    }
+
+    fn write(&mut self, e: Encoded) {
+        let r = match self.recorder.as_mut() {
+            Some(rec) => rec.write(e, now_ns()),
+            None => return,
+        };
+        if let Err(e) = r {
+            self.fail(e);
+        }
+    }
+
+    /// Records an input as received now.
+    fn input<M: Serialize + Stamped>(&mut self, topic: &str, m: &M) {
+        if let Some(e) = self.encode(topic, m) {
+            self.write(e);
+        }
+    }
+
+    /// Finishes the bag; the summary's (directory, message count) and error.
+    fn finish(mut self) -> (Option<(std::path::PathBuf, u64)>, Option<String>) {
+        if let Some(rec) = self.recorder.take() {
+            let n = rec.message_count();
+            match rec.finish() {
+                Ok(info) => self.written = info.message_count,
+                Err(e) => {
+                    self.written = n;
+                    let text = format!(
+                        "{}: cannot finish the recording: {e}",
+                        Reason::RecordFailure.code()
+                    );
+                    eprintln!("ringpack-node: {text}");
+                    self.error.get_or_insert(text);
+                }
+            }
+        }
+        (self.dir.map(|d| (d, self.written)), self.error)
     }
 }
 
@@ -178,6 +289,7 @@ struct Outputs {
     piston_forces: Publisher<PistonForces>,
     diagnostics: Publisher<DiagnosticArray>,
     failures: u64,
+    recording: Recording,
 }
 
 fn topic_name(resolver: &NameResolver, relative: &str) -> Result<Name, NodeError> {
@@ -201,11 +313,31 @@ fn make_publisher<M: RosMessage + Serialize>(
         .map_err(dds(relative))
 }
 
-async fn send<M: Serialize + std::fmt::Debug>(p: &Publisher<M>, m: M, failures: &mut u64) {
+async fn send<M: Serialize + std::fmt::Debug>(p: &Publisher<M>, m: M, failures: &mut u64) -> bool {
     if let Err(e) = p.async_publish(m).await {
         *failures += 1;
         if *failures <= 5 {
             eprintln!("ringpack-node: publish failed: {e:?}");
+        }
+        false
+    } else {
+        true
+    }
+}
+
+/// Publishes `m` on `p` and, once published, records it on the topic `topic` (relative
+/// default name) with the publish time as its log time.
+async fn send_recorded<M: Serialize + Stamped + std::fmt::Debug>(
+    p: &Publisher<M>,
+    topic: &str,
+    m: M,
+    failures: &mut u64,
+    rec: &mut Recording,
+) {
+    let encoded = rec.encode(topic, &m);
+    if send(p, m, failures).await {
+        if let Some(e) = encoded {
+            rec.write(e);
         }
     }
 }
@@ -236,18 +368,42 @@ fn status(d: &Diagnostic, hardware_id: &str) -> DiagnosticStatus {
 impl Outputs {
     async fn publish(&mut self, events: Vec<Event>, hardware_id: &str) {
         let mut f = self.failures;
+        let rec = &mut self.recording;
         for e in events {
             match e {
                 Event::Outputs(o) => {
                     let o = *o;
-                    send(&self.ring_states, o.ring_states, &mut f).await;
-                    send(&self.land_pressures, o.land_pressures, &mut f).await;
-                    send(&self.blowby, o.gas_flows, &mut f).await;
-                    send(&self.oil_flows, o.oil_flows, &mut f).await;
+                    send_recorded(
+                        &self.ring_states,
+                        topics::RING_STATES,
+                        o.ring_states,
+                        &mut f,
+                        rec,
+                    )
+                    .await;
+                    send_recorded(
+                        &self.land_pressures,
+                        topics::LAND_PRESSURES,
+                        o.land_pressures,
+                        &mut f,
+                        rec,
+                    )
+                    .await;
+                    send_recorded(&self.blowby, topics::BLOWBY, o.gas_flows, &mut f, rec).await;
+                    send_recorded(&self.oil_flows, topics::OIL_FLOWS, o.oil_flows, &mut f, rec)
+                        .await;
                     if let Some(p) = o.flank_profiles {
-                        send(&self.flank_profiles, p, &mut f).await;
+                        send_recorded(&self.flank_profiles, topics::FLANK_PROFILES, p, &mut f, rec)
+                            .await;
                     }
-                    send(&self.piston_forces, o.piston_forces, &mut f).await;
+                    send_recorded(
+                        &self.piston_forces,
+                        topics::PISTON_FORCES,
+                        o.piston_forces,
+                        &mut f,
+                        rec,
+                    )
+                    .await;
                 }
                 Event::Diagnostic(d) => {
                     if d.level != DiagnosticStatus::OK {
@@ -257,11 +413,32 @@ impl Outputs {
                         header: Header::new(d.stamp, ""),
                         status: vec![status(&d, hardware_id)],
                     };
-                    send(&self.diagnostics, arr, &mut f).await;
+                    send_recorded(&self.diagnostics, topics::DIAGNOSTICS, arr, &mut f, rec).await;
                 }
             }
         }
         self.failures = f;
+    }
+
+    /// Publishes a pending recording failure as one `record_failed` diagnostic.
+    async fn report_recording(&mut self, stamp: Time, hardware_id: &str) {
+        if let Some(message) = self.recording.pending.take() {
+            let d = Diagnostic {
+                level: DiagnosticStatus::ERROR,
+                reason: Reason::RecordFailure,
+                stamp,
+                source: "recording",
+                message,
+                rejected: false,
+            };
+            let arr = DiagnosticArray {
+                header: Header::new(stamp, ""),
+                status: vec![status(&d, hardware_id)],
+            };
+            let mut f = self.failures;
+            send(&self.diagnostics, arr, &mut f).await;
+            self.failures = f;
+        }
     }
 }
 
@@ -370,6 +547,7 @@ pub async fn run(
         piston_forces: make_publisher(&mut node, &resolver, topics::PISTON_FORCES, &qos)?,
         diagnostics: make_publisher(&mut node, &resolver, topics::DIAGNOSTICS, &qos)?,
         failures: 0,
+        recording: Recording::start(&settings, &resolver),
     };
     let spinner = node.spinner().map_err(dds("spinner"))?;
     let spin = tokio::spawn(spinner.spin());
@@ -387,12 +565,18 @@ pub async fn run(
         let events = tokio::select! {
             _ = &mut shutdown => break,
             m = p_stream.next() => match m {
-                Some(Ok((msg, _))) => core.on_pressure(msg),
+                Some(Ok((msg, _))) => {
+                    out.recording.input(topics::CYLINDER_PRESSURE, &msg);
+                    core.on_pressure(msg)
+                }
                 Some(Err(e)) => { eprintln!("ringpack-node: cylinder_pressure receive: {e:?}"); Vec::new() }
                 None => break,
             },
             m = k_stream.next() => match m {
-                Some(Ok((msg, _))) => core.on_kinematics(msg),
+                Some(Ok((msg, _))) => {
+                    out.recording.input(topics::PISTON_KINEMATICS, &msg);
+                    core.on_kinematics(msg)
+                }
                 Some(Err(e)) => { eprintln!("ringpack-node: piston_kinematics receive: {e:?}"); Vec::new() }
                 None => break,
             },
@@ -424,7 +608,7 @@ pub async fn run(
                 st.values.retain(|kv| kv.key != "reason" && kv.key != "rejected");
                 let arr = DiagnosticArray { header: Header::new(last_stamp, ""), status: vec![st] };
                 let mut f = out.failures;
-                send(&out.diagnostics, arr, &mut f).await;
+                send_recorded(&out.diagnostics, topics::DIAGNOSTICS, arr, &mut f, &mut out.recording).await;
                 out.failures = f;
                 Vec::new()
             }
@@ -435,9 +619,12 @@ pub async fn run(
             }
         }
         out.publish(events, &fqn).await;
+        out.report_recording(last_stamp, &fqn).await;
     }
     let leftovers = core.finish();
     out.publish(leftovers, &fqn).await;
+    out.report_recording(last_stamp, &fqn).await;
+    let (recording, recording_error) = std::mem::take(&mut out.recording).finish();
 
     let totals = &core.sim.totals;
     let simulated_s = core.sim.last_sample().map_or(0.0, |s| s.time_s).max(0.0);
@@ -454,6 +641,8 @@ pub async fn run(
             0.0
         },
         publish_failures: out.failures,
+        recording,
+        recording_error,
     };
     drop(p_stream);
     drop(k_stream);

@@ -35,6 +35,9 @@ pub struct NodeSettings {
     pub max_piston_velocity_m_per_s: f64,
     /// Largest plausible piston acceleration magnitude, m/s^2.
     pub max_piston_acceleration_m_per_s2: f64,
+    /// Directory of a rosbag2 (MCAP) recording of every input received and every output
+    /// published; empty: no recording. The directory must not exist or be empty.
+    pub record_path: String,
 }
 
 impl Default for NodeSettings {
@@ -49,6 +52,7 @@ impl Default for NodeSettings {
             crank_angle_tolerance_rad: 0.05,
             max_piston_velocity_m_per_s: 200.0,
             max_piston_acceleration_m_per_s2: 1e6,
+            record_path: String::new(),
         }
     }
 }
@@ -79,6 +83,10 @@ impl NodeSettings {
             (
                 "node.max_piston_acceleration_m_per_s2".into(),
                 f(self.max_piston_acceleration_m_per_s2),
+            ),
+            (
+                "node.record_path".into(),
+                Value::String(self.record_path.clone()),
             ),
         ]
     }
@@ -124,6 +132,17 @@ impl NodeSettings {
                 "crank_angle_tolerance_rad" => s.crank_angle_tolerance_rad = num()?,
                 "max_piston_velocity_m_per_s" => s.max_piston_velocity_m_per_s = num()?,
                 "max_piston_acceleration_m_per_s2" => s.max_piston_acceleration_m_per_s2 = num()?,
+                "record_path" => {
+                    s.record_path = value
+                        .as_str()
+                        .ok_or_else(|| {
+                            format!(
+                                "-p {key}: expected a directory path (a string; quote it if \
+                                 YAML reads it as something else), got {value:?}"
+                            )
+                        })?
+                        .to_string()
+                }
                 _ => {
                     let known: Vec<String> =
                         s.to_parameters().into_iter().map(|(k, _)| k).collect();
@@ -158,5 +177,13 @@ mod tests {
             NodeSettings::from_overrides(&[("node.history_depth".into(), Value::from(-1))])
                 .is_err()
         );
+        let (s, _) =
+            NodeSettings::from_overrides(&[("node.record_path".into(), Value::from("/tmp/b"))])
+                .unwrap();
+        assert_eq!(s.record_path, "/tmp/b");
+        assert_eq!(NodeSettings::default().record_path, "");
+        let e = NodeSettings::from_overrides(&[("node.record_path".into(), Value::from(3))])
+            .unwrap_err();
+        assert!(e.contains("node.record_path"), "{e}");
     }
 }
