@@ -1,6 +1,7 @@
 //! The `ringpack` command line: `simulate` (an offline run writing time series, flank
-//! profiles and a summary), `plot` (figures of a `simulate` output directory) and
-//! `bench` (seconds per cycle and the cost split of a step).
+//! profiles and a summary), `plot` (figures of a `simulate` output directory or a
+//! recording), `bench` (seconds per cycle and the cost split of a step) and `record` (a
+//! rosbag2 recording of a running node's topics).
 //!
 //! Every failure (configuration, trace, solver, output) is a [`CliError`]; the binary
 //! prints it and exits with code 2 ([`EXIT_FAILURE`]). Usage errors exit with code 2 too
@@ -20,6 +21,7 @@ use crate::run::simulation::SimError;
 
 pub mod bench;
 pub mod plot;
+pub mod record;
 pub mod simulate;
 
 /// Exit code of every failure.
@@ -52,6 +54,10 @@ pub enum Command {
     /// twist, flank clearances and oil films, flank pressures, force and moment
     /// balances, region pressures, accumulated reservoir oil.
     Plot(plot::PlotArgs),
+    /// Record every input and output topic of a running ringpack node into a rosbag2
+    /// (MCAP) directory, until Ctrl-C, --duration or --idle-timeout. Takes --ros-args
+    /// (-r __ns:=NS, topic remaps) like the node.
+    Record(record::RecordArgs),
 }
 
 /// Options shared by the subcommands: which model to run.
@@ -106,6 +112,9 @@ pub enum CliError {
     /// A command-line value is out of range.
     #[error("{0}")]
     Usage(String),
+    /// `ringpack record` failed (DDS, or the bag).
+    #[error("record: {0}")]
+    Record(String),
 }
 
 /// A loaded model: the configuration (with overrides applied) and its engine cycle.
@@ -158,8 +167,22 @@ pub fn samples_per_cycle(interval_deg: f64) -> u64 {
 
 /// Run the command line with the process arguments; the exit code to return.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // `--ros-args ... [--]` blocks are ROS's (only `record` takes them); the rest is ours.
+    let ros = match crate::ros::args::RosArgs::from_env() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("ringpack: error: {e}");
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    };
+    let has_ros_args = std::env::args().any(|a| a == "--ros-args");
+    let cli =
+        Cli::parse_from(std::iter::once("ringpack".to_string()).chain(ros.program_args().to_vec()));
     let result = match cli.command {
+        Command::Record(args) => record::run(&args, &ros),
+        _ if has_ros_args => Err(CliError::Usage(
+            "--ros-args: only `ringpack record` takes ROS arguments".into(),
+        )),
         Command::Simulate(args) => simulate::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Plot(args) => plot::run(&args),

@@ -387,6 +387,22 @@ impl Recorder {
         Ok(())
     }
 
+    /// Writes already serialised wire bytes on the topic of relative default name `topic`.
+    pub fn record_wire(
+        &mut self,
+        topic: &str,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+        bytes: &[u8],
+    ) -> Result<(), RecordError> {
+        let id = *self
+            .ids
+            .get(topic)
+            .ok_or_else(|| RecordError::UnknownTopic(topic.to_string()))?;
+        self.bag.write(id, log_time_ns, publish_time_ns, bytes)?;
+        Ok(())
+    }
+
     /// Finishes the bag (MCAP summary, `metadata.yaml`).
     pub fn finish(self) -> Result<BagInfo, RecordError> {
         Ok(self.bag.finish()?)

@@ -7,6 +7,7 @@
 //! - [`context`]: DDS participants restricted to loopback unless asked otherwise.
 //! - [`node`]: the co-simulation node (`ringpack-node`).
 //! - [`publisher`]: the scripted engine-cycle publisher (`engine-cycle-publisher`).
+//! - [`record`]: `ringpack record`, recording a running node's topics from another process.
 //! - [`topics`]: the default topic names (relative, so that `__ns` moves them all).
 
 pub mod args;
@@ -16,6 +17,7 @@ pub mod context;
 pub mod msgs;
 pub mod node;
 pub mod publisher;
+pub mod record;
 
 /// Default topic names of the node. They are relative, so they resolve under the node's
 /// namespace (`engine/cylinder_pressure` is `/engine/cylinder_pressure` in the root namespace
