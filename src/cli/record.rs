@@ -93,7 +93,7 @@ pub fn run(args: &RecordArgs, ros: &RosArgs) -> Result<(), CliError> {
             ctx.domain_id(),
             opts.out.display()
         );
-        record(&ctx, &resolver, &opts, shutdown_signal())
+        record(&ctx, &resolver, &opts, shutdown_signal(), |_| {})
             .await
             .map_err(|e| CliError::Record(e.to_string()))
     })?;

@@ -145,12 +145,14 @@ fn items<'a, M: RosMessage + Serialize + Stamped>(
 }
 
 /// Records every node topic until `shutdown`, the duration or the idle timeout; finishes the
-/// bag and returns what was recorded.
+/// bag and returns what was recorded. `on_message` is called with the relative topic name of
+/// every message recorded (progress; tests use it to know the node was discovered).
 pub async fn record(
     ctx: &Context,
     resolver: &NameResolver,
     opts: &RecordOptions,
     shutdown: impl Future<Output = ()>,
+    mut on_message: impl FnMut(&'static str),
 ) -> Result<RecordSummary, RecordRunError> {
     let started = Instant::now();
     let mut recorder = Recorder::create(&opts.out, resolver, opts.history_depth)?;
@@ -210,6 +212,7 @@ pub async fn record(
                         write_error = Some(e);
                         break StopReason::Shutdown;
                     }
+                    on_message(relative);
                     if relative != topics::DIAGNOSTICS {
                         if let Some(idle) = opts.idle_timeout {
                             idle_deadline = tokio::time::Instant::now() + idle;
