@@ -32,7 +32,7 @@ use std::time::Duration;
 
 use ringpack::io::bag::{BagMessage, BagReader};
 use ringpack::ros::args::RosArgs;
-use ringpack::ros::bag::stamp_ns;
+use ringpack::ros::bag::{read_recording, stamp_ns};
 use ringpack::ros::cdr::from_wire;
 use ringpack::ros::context::make_loopback_context;
 use ringpack::ros::msgs::diagnostic_msgs::DiagnosticArray;
@@ -276,6 +276,8 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
 
     let mut sim = Simulation::new(cfg.ring_pack.clone(), &cfg.solver);
     let mut expected: BTreeMap<&str, Vec<serde_json::Value>> = BTreeMap::new();
+    // (mid clearances [upper, lower] per ring) of every sample, for the plot reader.
+    let mut mid_ref: Vec<Vec<[f64; 2]>> = Vec::new();
     for k in 0..n as u64 {
         let (p, kin) = messages(&cycle, RES, publisher::DEFAULT_EPOCH_S, k);
         assert_eq!(p_in[k as usize], p, "cylinder_pressure {k}");
@@ -290,6 +292,13 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
             k % PROFILE_EVERY == 0,
         );
         let i = k as usize;
+        mid_ref.push(
+            adv.observation
+                .rings
+                .iter()
+                .map(|r| r.mid_clearance_m)
+                .collect(),
+        );
         assert_close(&format!("ring_states {k}"), &rs[i], &o.ring_states);
         assert_close(&format!("land_pressures {k}"), &lp[i], &o.land_pressures);
         assert_close(&format!("blowby {k}"), &gf[i], &o.gas_flows);
@@ -388,6 +397,85 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
             got + 5 >= n && got <= n,
             "record bag: {topic}: {got} of {n}"
         );
+    }
+
+    // ---- The plot reader: the recording as `simulate`'s columns.
+    let data = ok("read_recording", read_recording(&node_bag));
+    let ts = &data.timeseries;
+    assert_eq!(ts.len(), n);
+    assert_eq!(
+        data.summary.ring_names,
+        vec!["top", "second", "oil_control"]
+    );
+    // 0..=720 deg: the end sample starts cycle 1, as in `simulate`.
+    assert_eq!(data.summary.cycles, 2);
+    assert!((data.summary.engine_speed_rpm - 1800.0).abs() < 1e-6);
+    let col = |c: &str| ok(c, ts.column(c)).to_vec();
+    let angle = col("cycle_angle_deg");
+    for (k, a) in angle.iter().enumerate() {
+        let want = (RES * k as f64).rem_euclid(720.0);
+        assert!((a - want).abs() < 1e-4, "cycle_angle_deg {k}: {a}");
+    }
+    for (ri, name) in ["top", "second", "oil_control"].iter().enumerate() {
+        let p = format!("ring{}_{name}_", ri + 1);
+        let lift = col(&format!("{p}lift_m"));
+        let up = col(&format!("{p}mid_clearance_upper_m"));
+        let lo = col(&format!("{p}mid_clearance_lower_m"));
+        for k in 0..n {
+            assert_eq!(lift[k], rs[k].rings[ri].lift);
+            // Rebuilt from the profiles, lift and twist: equal to the model's own mid-flank
+            // clearance up to rounding.
+            for (got, want, what) in [
+                (up[k], mid_ref[k][ri][0], "upper"),
+                (lo[k], mid_ref[k][ri][1], "lower"),
+            ] {
+                assert!(
+                    (got - want).abs() < 1e-12,
+                    "{p} mid clearance {what} at sample {k}: {got:e} vs model {want:e}"
+                );
+            }
+        }
+    }
+    let g1 = col("groove_1_pressure_pa");
+    for k in 0..n {
+        assert_eq!(g1[k], lp[k].pressure[1]);
+    }
+    assert_eq!(
+        data.profiles.len(),
+        n_prof * 3 * 2 * 6,
+        "profile cells: samples x rings x flanks x cells"
+    );
+    // `ringpack plot --input BAG` draws every figure of a simulate directory.
+    let figs = dir.join("figures");
+    let out = ok(
+        "ringpack plot",
+        Command::new(env!("CARGO_BIN_EXE_ringpack"))
+            .args(["plot", "--input"])
+            .arg(&node_bag)
+            .arg("--out")
+            .arg(&figs)
+            .output(),
+    );
+    assert!(
+        out.status.success(),
+        "ringpack plot on a recording failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "ring1_top_lift_twist",
+        "ring2_second_flank_clearance_film",
+        "ring3_oil_control_flank_pressure",
+        "ring1_top_forces",
+        "ring1_top_moments",
+        "ring2_second_oil_accumulated",
+        "region_pressures",
+        "region_pressures_log",
+    ] {
+        for ext in ["png", "svg"] {
+            let p = figs.join(format!("{f}.{ext}"));
+            let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 1000, "{}: missing or empty", p.display());
+        }
     }
 
     // ---- Python: rosbags and mcap + mcap-ros2-support.

@@ -112,6 +112,9 @@ pub enum CliError {
     /// A command-line value is out of range.
     #[error("{0}")]
     Usage(String),
+    /// A recording could not be read (`ringpack plot --input BAG`).
+    #[error("{0}")]
+    Recording(#[from] crate::ros::bag::RecordingError),
     /// `ringpack record` failed (DDS, or the bag).
     #[error("record: {0}")]
     Record(String),

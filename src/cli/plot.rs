@@ -168,13 +168,18 @@ pub fn register_font() -> Result<(), CliError> {
 /// Run `ringpack plot`: read the input directory, write every figure as PNG and SVG and
 /// print the files written.
 pub fn run(args: &PlotArgs) -> Result<(), CliError> {
-    if !args.input.is_dir() {
+    // A rosbag2 recording (directory with metadata.yaml, or a .mcap file) or a `simulate`
+    // output directory.
+    let data = if crate::ros::bag::is_recording(&args.input) {
+        crate::ros::bag::read_recording(&args.input)?
+    } else if args.input.is_dir() {
+        read_simulate_output(&args.input)?
+    } else {
         return Err(CliError::Usage(format!(
             "--input {}: not a directory",
             args.input.display()
         )));
-    }
-    let data = read_simulate_output(&args.input)?;
+    };
     let figures = build_figures(&data, args.cycle)?;
     register_font()?;
     std::fs::create_dir_all(&args.out).map_err(|source| CliError::OutputDir {

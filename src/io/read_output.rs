@@ -190,6 +190,44 @@ impl TimeSeries {
         })
     }
 
+    /// A time series from named columns of equal length (e.g. built from a recording);
+    /// `path` names the source in errors. Unequal lengths or a repeated name are an error.
+    pub fn from_columns(path: &Path, named: Vec<(String, Vec<f64>)>) -> Result<Self, ReadError> {
+        let rows = named.first().map_or(0, |(_, c)| c.len());
+        if rows == 0 {
+            return Err(ReadError::NoRows {
+                path: path.to_path_buf(),
+            });
+        }
+        let mut header = Vec::with_capacity(named.len());
+        let mut index = HashMap::new();
+        let mut columns = Vec::with_capacity(named.len());
+        for (i, (name, col)) in named.into_iter().enumerate() {
+            if col.len() != rows {
+                return Err(ReadError::FieldCount {
+                    path: path.to_path_buf(),
+                    line: i + 1,
+                    expected: rows,
+                    found: col.len(),
+                });
+            }
+            if index.insert(name.clone(), i).is_some() {
+                return Err(ReadError::Json {
+                    path: path.to_path_buf(),
+                    message: format!("column `{name}` twice"),
+                });
+            }
+            header.push(name);
+            columns.push(col);
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            header,
+            index,
+            columns,
+        })
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.columns.first().map_or(0, Vec::len)

@@ -10,6 +10,8 @@
 //!   the node's, so namespaces and remaps apply); each message is stored as its CDR wire bytes
 //!   ([`crate::ros::cdr::to_wire`]) with `log_time` = now (receive or publish time) and
 //!   `publish_time` = its header stamp.
+//! - [`read_recording`]: a recording back as the data `ringpack plot` draws (the columns of a
+//!   `simulate` output directory's `timeseries.csv` that the messages carry).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -27,6 +29,9 @@ use crate::ros::msgs::{
     PistonKinematics, RingStates, RosMessage,
 };
 use crate::ros::topics;
+
+mod read;
+pub use read::{is_recording, read_recording, RecordingError};
 
 /// `.msg` texts by full type name (`pkg/msg/Type`).
 const DEFINITIONS: &[(&str, &str)] = &[
