@@ -3,7 +3,9 @@
 # lockstep over DDS on the default HD diesel configuration, then the node prints its run
 # summary. Needs only cargo (no ROS installation).
 #
-# Usage: launch-scripts/cosim.sh [CYCLES [RESOLUTION_DEG]]
+# Usage: launch-scripts/cosim.sh [--record DIR] [CYCLES [RESOLUTION_DEG]]
+#   --record DIR      the node records every input and output into the rosbag2 (MCAP)
+#                     directory DIR (-p node.record_path:=DIR; DIR must not exist or be empty)
 # Environment:
 #   RINGPACK_CONFIG   params file (default config/hd_diesel_baseline.yaml)
 #   ROS_DOMAIN_ID     DDS domain (default 42)
@@ -17,6 +19,12 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
+all_args=("$@")
+record=""
+if [[ "${1:-}" == "--record" ]]; then
+    record="${2:?cosim.sh: --record needs a directory}"
+    shift 2
+fi
 cycles="${1:-2}"
 res="${2:-0.5}"
 config="${RINGPACK_CONFIG:-$root/config/hd_diesel_baseline.yaml}"
@@ -26,7 +34,7 @@ if [[ -z "${RINGPACK_COSIM_NETNS:-}" && "$(id -u)" == 0 ]] && command -v unshare
     # Build outside the namespace (cargo may need the network to fetch crates).
     (cd "$root" && cargo build --release --bin ringpack-node --bin engine-cycle-publisher)
     export RINGPACK_COSIM_NETNS=1
-    exec unshare -n "$0" "$@"
+    exec unshare -n "$0" "${all_args[@]}"
 fi
 if [[ -n "${RINGPACK_COSIM_NETNS:-}" ]]; then
     ip link set lo up
@@ -39,8 +47,13 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 bin="$root/target/release"
 log="$(mktemp -t ringpack-node.XXXXXX.log)"
 
+record_args=()
+if [[ -n "$record" ]]; then
+    record_args=(-p "node.record_path:=$record")
+fi
 # shellcheck disable=SC2086
-"$bin/ringpack-node" --ros-args --params-file "$config" ${NODE_ARGS:-} >"$log" 2>&1 &
+"$bin/ringpack-node" --ros-args --params-file "$config" "${record_args[@]}" ${NODE_ARGS:-} \
+    >"$log" 2>&1 &
 node_pid=$!
 cleanup() { kill -TERM "$node_pid" 2>/dev/null || true; }
 trap cleanup EXIT
