@@ -508,3 +508,85 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
     python_check(&dir, &expected);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn record_cli_stops_by_itself_and_refuses_bad_values() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("record_cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let bin = env!("CARGO_BIN_EXE_ringpack");
+    // Nothing publishes on this domain: --duration stops it with an empty, valid bag.
+    let out = ok(
+        "ringpack record",
+        Command::new(bin)
+            .args([
+                "record",
+                "--duration",
+                "1",
+                "--namespace",
+                "/cli_test",
+                "--out",
+            ])
+            .arg(dir.join("bag"))
+            .env("ROS_DOMAIN_ID", common::domain().to_string())
+            .output(),
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("stopped: Duration"), "{stdout}");
+    let info = ok(
+        "metadata.yaml",
+        ringpack::io::bag::BagInfo::read(&dir.join("bag")),
+    );
+    assert_eq!(info.message_count, 0);
+    let names: Vec<&str> = info
+        .topics_with_message_count
+        .iter()
+        .map(|t| t.topic_metadata.name.as_str())
+        .collect();
+    assert!(
+        names.contains(&"/cli_test/ringpack/ring_states"),
+        "{names:?}"
+    );
+    assert!(names.contains(&"/diagnostics"), "{names:?}");
+    // The same directory again: refused (not empty), exit 2, naming it.
+    let out = ok(
+        "ringpack record again",
+        Command::new(bin)
+            .args(["record", "--duration", "1", "--out"])
+            .arg(dir.join("bag"))
+            .output(),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("not empty"), "{stderr}");
+    for bad in [["--duration", "0"], ["--idle-timeout", "nan"]] {
+        let out = ok(
+            "ringpack record bad",
+            Command::new(bin)
+                .args(["record", "--out"])
+                .arg(dir.join("x"))
+                .args(bad)
+                .output(),
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {stderr}");
+        assert!(stderr.contains(bad[0]), "{bad:?}: {stderr}");
+    }
+    // --ros-args belong to `record` only.
+    let out = ok(
+        "simulate --ros-args",
+        Command::new(bin)
+            .args(["simulate", "--out"])
+            .arg(dir.join("sim"))
+            .args(["--ros-args", "-r", "__ns:=/x"])
+            .output(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--ros-args"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

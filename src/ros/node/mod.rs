@@ -653,3 +653,72 @@ pub async fn run(
     spin.abort();
     Ok(summary)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros::msgs::CylinderPressure;
+
+    fn settings(path: &Path) -> NodeSettings {
+        NodeSettings {
+            record_path: path.display().to_string(),
+            ..NodeSettings::default()
+        }
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("ringpack_noderec_{}_{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn no_record_path_no_recording() {
+        let r = Recording::start(
+            &NodeSettings::default(),
+            &NameResolver::new("ringpack", "/").unwrap(),
+        );
+        assert!(r.recorder.is_none() && r.pending.is_none());
+        assert_eq!(r.finish(), (None, None));
+    }
+
+    #[test]
+    fn a_bag_that_cannot_be_created_is_one_diagnostic_not_a_panic() {
+        // The parent of the bag directory is a regular file.
+        let base = tmp("blocked");
+        std::fs::create_dir_all(&base).unwrap();
+        let file = base.join("file");
+        std::fs::write(&file, "x").unwrap();
+        let resolver = NameResolver::new("ringpack", "/").unwrap();
+        let mut r = Recording::start(&settings(&file.join("bag")), &resolver);
+        let pending = r.pending.take().expect("a pending diagnostic");
+        assert!(pending.starts_with("record_failed: "), "{pending}");
+        assert!(pending.contains("file/bag"), "{pending}");
+        // Recording goes on as a no-op.
+        r.input(topics::CYLINDER_PRESSURE, &CylinderPressure::default());
+        assert!(r.pending.is_none());
+        let (rec, err) = r.finish();
+        assert_eq!(rec.map(|(_, n)| n), Some(0));
+        assert!(err.is_some_and(|e| e.contains("record_failed")));
+        let _ = std::fs::remove_dir_all(&base);
+    }
+
+    #[test]
+    fn a_bag_that_cannot_be_finished_is_reported() {
+        let dir = tmp("vanished");
+        let resolver = NameResolver::new("ringpack", "/").unwrap();
+        let mut r = Recording::start(&settings(&dir), &resolver);
+        assert!(r.recorder.is_some());
+        r.input(topics::CYLINDER_PRESSURE, &CylinderPressure::default());
+        // The directory disappears under the node: metadata.yaml cannot be written.
+        std::fs::remove_dir_all(&dir).unwrap();
+        let (rec, err) = r.finish();
+        assert_eq!(rec.map(|(_, n)| n), Some(1));
+        let err = err.expect("finish error reported");
+        assert!(
+            err.contains("record_failed") && err.contains("metadata.yaml"),
+            "{err}"
+        );
+    }
+}
