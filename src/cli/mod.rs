@@ -50,7 +50,7 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Time whole cycles after warm-up and print the cost split of one step.
     Bench(bench::BenchArgs),
-    /// Draw the figures of a `simulate` output directory (PNG and SVG): ring lift and
+    /// Draw the figures of a `simulate` output directory or a recording (PNG and SVG): ring lift and
     /// twist, flank clearances and oil films, flank pressures, force and moment
     /// balances, region pressures, accumulated reservoir oil.
     Plot(plot::PlotArgs),

@@ -27,7 +27,8 @@ use crate::io::read_output::{read_simulate_output, ProfileCell, SimulateOutput, 
 /// Options of `ringpack plot`.
 #[derive(Debug, Clone, Args)]
 pub struct PlotArgs {
-    /// A `ringpack simulate` output directory (timeseries.csv, profiles.csv, summary.json).
+    /// A `ringpack simulate` output directory (timeseries.csv, profiles.csv, summary.json),
+    /// or a recording (rosbag2 directory with metadata.yaml, or its .mcap file).
     #[arg(long, value_name = "DIR")]
     pub input: PathBuf,
     /// Directory for the figures (created if missing).
