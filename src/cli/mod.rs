@@ -50,9 +50,9 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Time whole cycles after warm-up and print the cost split of one step.
     Bench(bench::BenchArgs),
-    /// Draw the figures of a `simulate` output directory or a recording (PNG and SVG): ring lift and
-    /// twist, flank clearances and oil films, flank pressures, force and moment
-    /// balances, region pressures, accumulated reservoir oil.
+    /// Draw the figures of a `simulate` output directory or a recording (PNG and SVG):
+    /// ring lift and twist, flank clearances and oil films, flank pressures, force and
+    /// moment balances, region pressures, accumulated reservoir oil.
     Plot(plot::PlotArgs),
     /// Record every input and output topic of a running ringpack node into a rosbag2
     /// (MCAP) directory, until Ctrl-C, --duration or --idle-timeout. Takes --ros-args
