@@ -1,7 +1,7 @@
 //! The `ringpack` command line: `simulate` (an offline run writing time series, flank
-//! profiles and a summary), `plot` (figures of a `simulate` output directory) and
-//! `bench` (seconds per cycle and the cost split of a step) and `study` (the thesis'
-//! case studies).
+//! profiles and a summary), `plot` (figures of a `simulate` output directory or a
+//! recording), `bench` (seconds per cycle and the cost split of a step), `study` (the
+//! thesis' case studies) and `record` (a rosbag2 recording of a running node's topics).
 //!
 //! Every failure (configuration, trace, solver, output) is a [`CliError`]; the binary
 //! prints it and exits with code 2 ([`EXIT_FAILURE`]). Usage errors exit with code 2 too
@@ -21,6 +21,7 @@ use crate::run::simulation::SimError;
 
 pub mod bench;
 pub mod plot;
+pub mod record;
 pub mod simulate;
 pub mod study;
 
@@ -50,14 +51,18 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Time whole cycles after warm-up and print the cost split of one step.
     Bench(bench::BenchArgs),
-    /// Draw the figures of a `simulate` output directory (PNG and SVG): ring lift and
-    /// twist, flank clearances and oil films, flank pressures, force and moment
-    /// balances, region pressures, accumulated reservoir oil.
+    /// Draw the figures of a `simulate` output directory or a recording (PNG and SVG):
+    /// ring lift and twist, flank clearances and oil films, flank pressures, force and
+    /// moment balances, region pressures, accumulated reservoir oil.
     Plot(plot::PlotArgs),
     /// Run one of the thesis' case studies (`--list` names them): every case as a
     /// `simulate` output directory with its figures, a study table (CSV, JSON) and
     /// comparison figures across the cases.
     Study(study::StudyArgs),
+    /// Record every input and output topic of a running ringpack node into a rosbag2
+    /// (MCAP) directory, until Ctrl-C, --duration or --idle-timeout. Takes --ros-args
+    /// (-r __ns:=NS, topic remaps) like the node.
+    Record(record::RecordArgs),
 }
 
 /// Options shared by the subcommands: which model to run.
@@ -115,6 +120,12 @@ pub enum CliError {
     /// The accuracy comparison of `ringpack bench --accuracy` could not be made.
     #[error("accuracy check: {0}")]
     Accuracy(String),
+    /// A recording could not be read (`ringpack plot --input BAG`).
+    #[error("{0}")]
+    Recording(#[from] crate::ros::bag::RecordingError),
+    /// `ringpack record` failed (DDS, or the bag).
+    #[error("record: {0}")]
+    Record(String),
 }
 
 /// A loaded model: the configuration (with overrides applied) and its engine cycle.
@@ -167,8 +178,22 @@ pub fn samples_per_cycle(interval_deg: f64) -> u64 {
 
 /// Run the command line with the process arguments; the exit code to return.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // `--ros-args ... [--]` blocks are ROS's (only `record` takes them); the rest is ours.
+    let ros = match crate::ros::args::RosArgs::from_env() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("ringpack: error: {e}");
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    };
+    let has_ros_args = std::env::args().any(|a| a == "--ros-args");
+    let cli =
+        Cli::parse_from(std::iter::once("ringpack".to_string()).chain(ros.program_args().to_vec()));
     let result = match cli.command {
+        Command::Record(args) => record::run(&args, &ros),
+        _ if has_ros_args => Err(CliError::Usage(
+            "--ros-args: only `ringpack record` takes ROS arguments".into(),
+        )),
         Command::Simulate(args) => simulate::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Plot(args) => plot::run(&args),

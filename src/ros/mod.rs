@@ -3,17 +3,21 @@
 //! - [`msgs`]: the message types (`ringpack_msgs`, `std_msgs`, `diagnostic_msgs`), CDR-exact.
 //! - [`cdr`]: the bytes those messages have on the wire.
 //! - [`args`]: the `--ros-args` command line and ROS 2 name resolution.
+//! - [`bag`]: rosbag2 recordings of the node's topics (message definitions, [`bag::Recorder`]).
 //! - [`context`]: DDS participants restricted to loopback unless asked otherwise.
 //! - [`node`]: the co-simulation node (`ringpack-node`).
 //! - [`publisher`]: the scripted engine-cycle publisher (`engine-cycle-publisher`).
+//! - [`record`]: `ringpack record`, recording a running node's topics from another process.
 //! - [`topics`]: the default topic names (relative, so that `__ns` moves them all).
 
 pub mod args;
+pub mod bag;
 pub mod cdr;
 pub mod context;
 pub mod msgs;
 pub mod node;
 pub mod publisher;
+pub mod record;
 
 /// Default topic names of the node. They are relative, so they resolve under the node's
 /// namespace (`engine/cylinder_pressure` is `/engine/cylinder_pressure` in the root namespace
