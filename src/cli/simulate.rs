@@ -19,9 +19,7 @@ use crate::io::output::{
 };
 use crate::run::offline::run_samples;
 use crate::run::simulation::Simulation;
-use crate::run::summary::{
-    cycle_angle_deg, cycle_index, CycleStats, CycleSummary, RunSummary,
-};
+use crate::run::summary::{cycle_angle_deg, cycle_index, CycleStats, CycleSummary, RunSummary};
 
 /// Options of `ringpack simulate`.
 #[derive(Debug, Clone, Args)]
