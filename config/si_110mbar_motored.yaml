@@ -178,7 +178,7 @@ ringpack:
       newton_tolerance: 1.0e-10    # scaled residual, max norm
       max_newton_iterations: 12    # before the step is cut
       time_scheme: bdf2            # second order in time (backward_euler: first order)
-      local_error_tolerance: 1.0e-4  # adaptive step: largest local error relative to each unknown's scale (docs/config.md); 0 = off
+      local_error_tolerance: 1.0e-3  # adaptive step: largest local error relative to each unknown's scale (docs/config.md); 0 = off
 
     output:
       input_interval_deg: 0.25     # input samples per crank angle

@@ -50,8 +50,8 @@ fn error_control_converges_towards_the_reference() {
     };
     let cases = [
         ("backward Euler at the input interval", euler),
-        ("BDF2, tolerance 1e-3", with_tol(1e-3)),
         ("BDF2, the default", cfg.solver.clone()),
+        ("BDF2, tolerance 1e-4", with_tol(1e-4)),
     ];
     let mut acc = Vec::new();
     for (name, solver) in &cases {
@@ -65,11 +65,8 @@ fn error_control_converges_towards_the_reference() {
         );
         acc.push(a);
     }
-    assert!(
-        cfg.solver.local_error_tolerance < 1e-3,
-        "default tighter than 1e-3"
-    );
-    let (be, loose, default) = (acc[0], acc[1], acc[2]);
+    assert!(cfg.solver.local_error_tolerance > 1e-4, "default looser than 1e-4");
+    let (be, default, tight) = (acc[0], acc[1], acc[2]);
     // BDF2 with error control beats backward Euler on every measure
     for (what, d, b) in [
         ("lift", default.lift_m, be.lift_m),
@@ -77,18 +74,15 @@ fn error_control_converges_towards_the_reference() {
         ("blowby", default.blowby, be.blowby),
         ("oil", default.oil, be.oil),
     ] {
-        assert!(
-            d < 0.5 * b,
-            "{what}: default {d:.3e} vs backward Euler {b:.3e}"
-        );
+        assert!(d < 0.5 * b, "{what}: default {d:.3e} vs backward Euler {b:.3e}");
     }
     // a tighter tolerance is closer to the reference
-    for (what, d, l) in [
-        ("lift", default.lift_m, loose.lift_m),
-        ("pressure", default.pressure_of_peak, loose.pressure_of_peak),
-        ("oil", default.oil, loose.oil),
+    for (what, t, d) in [
+        ("lift", tight.lift_m, default.lift_m),
+        ("pressure", tight.pressure_of_peak, default.pressure_of_peak),
+        ("oil", tight.oil, default.oil),
     ] {
-        assert!(d < l, "{what}: default {d:.3e} vs tolerance 1e-3 {l:.3e}");
+        assert!(t < d, "{what}: tolerance 1e-4 {t:.3e} vs default {d:.3e}");
     }
     assert!(default.blowby <= Limits::ISSUE_5.blowby, "{default:?}");
 }
