@@ -65,7 +65,10 @@ fn error_control_converges_towards_the_reference() {
         );
         acc.push(a);
     }
-    assert!(cfg.solver.local_error_tolerance > 1e-4, "default looser than 1e-4");
+    assert!(
+        cfg.solver.local_error_tolerance > 1e-4,
+        "default looser than 1e-4"
+    );
     let (be, default, tight) = (acc[0], acc[1], acc[2]);
     // BDF2 with error control beats backward Euler on every measure
     for (what, d, b) in [
@@ -74,7 +77,10 @@ fn error_control_converges_towards_the_reference() {
         ("blowby", default.blowby, be.blowby),
         ("oil", default.oil, be.oil),
     ] {
-        assert!(d < 0.5 * b, "{what}: default {d:.3e} vs backward Euler {b:.3e}");
+        assert!(
+            d < 0.5 * b,
+            "{what}: default {d:.3e} vs backward Euler {b:.3e}"
+        );
     }
     // a tighter tolerance is closer to the reference
     for (what, t, d) in [
