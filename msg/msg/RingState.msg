@@ -8,7 +8,9 @@
 # Ring name from the configuration (e.g. "top", "second", "oil").
 string name
 
-# Axial clearance at mid-flank between the ring's lower flank and the groove's lower flank, m.
+# Axial lift of the ring at its mid-width, m: 0 when the ring's lower flank there lies on the
+# nominal groove lower flank (flank tilt, keystone and cuts add to the clearance radius by
+# radius: see FlankProfile.clearance).
 float64 lift
 # Ring twist, rad, positive when the OD edge rises towards the crown.
 float64 twist

@@ -101,7 +101,8 @@ impl RingScratch {
 /// Everything the outputs need about one state.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RingObservation {
-    /// Lift, m.
+    /// Lift of the ring at its mid-width above the nominal groove lower flank, m (the
+    /// clearance at radius `x` adds the flank's offset and `twist * x`).
     pub lift_m: f64,
     /// Twist, rad.
     pub twist_rad: f64,

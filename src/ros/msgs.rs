@@ -235,7 +235,9 @@ pub struct PistonKinematics {
 pub struct RingState {
     /// Ring name from the configuration.
     pub name: String,
-    /// Axial clearance at mid-flank between ring lower flank and groove lower flank, m.
+    /// Axial lift of the ring at its mid-width, m: 0 when the ring's lower flank there lies
+    /// on the nominal groove lower flank (tilt, keystone and cuts add to the clearance
+    /// radius by radius: see [`FlankProfile::clearance`]).
     pub lift: f64,
     /// Twist, rad, positive when the OD edge rises towards the crown.
     pub twist: f64,
