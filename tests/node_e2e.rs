@@ -322,6 +322,9 @@ async fn namespaces_and_remaps() {
             resolution_deg: res,
             cycles: 1,
             pace: Pace::Lockstep,
+            // six participants in one process: discovery took over the default 30 s once
+            // on a loaded CI machine
+            discovery_timeout: Duration::from_secs(90),
             ..Default::default()
         };
         let opts1 = PublisherOptions {

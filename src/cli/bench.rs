@@ -34,6 +34,10 @@ pub struct BenchArgs {
     /// last two (to measure what the extrapolation saves).
     #[arg(long)]
     pub no_extrapolation: bool,
+    /// Keep the factorised Jacobian across Newton iterations while they contract (chord
+    /// iterations; off by default, see `NewtonSettings::reuse_jacobian`).
+    #[arg(long)]
+    pub jacobian_reuse: bool,
     /// Also run the reference (BDF2, local error 1e-6, steps <= 0.05 deg, same cells)
     /// over the warm-up and first timed cycle and print how far this setting's results
     /// are from it, against the criteria of issue 5.
@@ -48,6 +52,8 @@ pub struct BenchOptions {
     pub linear_solver: LinearSolverKind,
     /// Whether Newton starts from the extrapolated state.
     pub extrapolate: bool,
+    /// Whether Newton keeps the Jacobian across iterations.
+    pub reuse_jacobian: bool,
 }
 
 impl Default for BenchOptions {
@@ -56,6 +62,7 @@ impl Default for BenchOptions {
         Self {
             linear_solver: LinearSolverKind::Auto,
             extrapolate: true,
+            reuse_jacobian: false,
         }
     }
 }
@@ -84,6 +91,7 @@ fn newton_delta(a: &NewtonStats, b: &NewtonStats) -> NewtonStats {
         evaluations: a.evaluations - b.evaluations,
         factorisations: a.factorisations - b.factorisations,
         backtracks: a.backtracks - b.backtracks,
+        chord_iterations: a.chord_iterations - b.chord_iterations,
         assembly: a.assembly.saturating_sub(b.assembly),
         factorisation: a.factorisation.saturating_sub(b.factorisation),
         solve: a.solve.saturating_sub(b.solve),
@@ -102,6 +110,7 @@ pub fn bench(
     let mut sim = Simulation::new(model.config.ring_pack.clone(), &model.config.solver);
     sim.stepper.newton.settings.linear_solver = options.linear_solver;
     sim.stepper.extrapolate = options.extrapolate;
+    sim.stepper.newton.settings.reuse_jacobian = options.reuse_jacobian;
     let fail = |sim: &Simulation, source| CliError::Simulation {
         crank_angle_deg: sim
             .last_sample()
@@ -173,8 +182,9 @@ impl BenchReport {
             self.steps.error_floor_accepted as f64 / cycles
         );
         s += &format!(
-            "per step                   {:.2} Newton iterations, {:.2} evaluations, {:.2} LU factorisations, {:.3} backtracks\n",
+            "per step                   {:.2} Newton iterations ({:.2} with a kept Jacobian), {:.2} evaluations, {:.2} LU factorisations, {:.3} backtracks\n",
             n.iterations as f64 / steps,
+            n.chord_iterations as f64 / steps,
             n.evaluations as f64 / steps,
             n.factorisations as f64 / steps,
             n.backtracks as f64 / steps
@@ -225,6 +235,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             LinearSolverKind::Auto
         },
         extrapolate: !args.no_extrapolation,
+        reuse_jacobian: args.jacobian_reuse,
     };
     let report = bench(&model, args.warmup, args.cycles, options)?;
     print!("{}", report.render());

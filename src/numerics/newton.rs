@@ -116,7 +116,17 @@ pub struct NewtonSettings {
     pub min_step_fraction: f64,
     /// The linear solver.
     pub linear_solver: LinearSolverKind,
+    /// Keep the factorised Jacobian for the next iterations while a full step with it
+    /// shrinks the scaled residual's max norm at least by [`CHORD_CONTRACTION`] (chord
+    /// iterations: a residual evaluation and a triangular solve each, no assembly or
+    /// factorisation); otherwise a fresh Jacobian and the line search. Off by default: on
+    /// the HD baseline it saved 13-40 % of the time at 10 cells (depending on the machine's
+    /// load) but 4 % at 40 cells, with six times the Newton failures (BENCHMARKS.md).
+    pub reuse_jacobian: bool,
 }
+
+/// Contraction of the residual a chord iteration must achieve to be accepted.
+pub const CHORD_CONTRACTION: f64 = 0.3;
 
 impl Default for NewtonSettings {
     fn default() -> Self {
@@ -125,6 +135,7 @@ impl Default for NewtonSettings {
             max_iterations: 12,
             min_step_fraction: 1e-4,
             linear_solver: LinearSolverKind::Auto,
+            reuse_jacobian: false,
         }
     }
 }
@@ -171,6 +182,8 @@ pub struct NewtonStats {
     pub factorisations: u64,
     /// Line-search backtracks.
     pub backtracks: u64,
+    /// Iterations with a kept (not re-evaluated) Jacobian.
+    pub chord_iterations: u64,
     /// Time spent evaluating residuals and Jacobians.
     pub assembly: Duration,
     /// Time spent in numeric LU factorisation.
@@ -336,7 +349,9 @@ impl Newton {
         self.eval_with_jacobian(sys, y, false)?;
         let mut f = half_sq(&self.r, &self.s);
         let tol = self.settings.tolerance;
-        for it in 0..self.settings.max_iterations {
+        // whether the Jacobian in `lu` was evaluated at the current iterate
+        let mut fresh = true;
+        'iterations: for it in 0..self.settings.max_iterations {
             let (norm, worst) = max_norm(&self.r, &self.s);
             if !norm.is_finite() {
                 return Err(NewtonError::Eval(format!(
@@ -355,33 +370,72 @@ impl Newton {
                 return Ok(it);
             }
             self.stats.iterations += 1;
-            // Newton direction in scaled variables: J_s dx = -r_s, dy = u dx.
-            let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-            lu.scale(&self.s, &self.u);
-            let t = Instant::now();
-            lu.factorise()?;
-            self.factored = true;
-            self.stats.factorisations += 1;
-            self.stats.factorisation += t.elapsed();
-            for k in 0..self.dy.len() {
-                self.dy[k] = -self.r[k] / self.s[k];
-            }
-            let t = Instant::now();
-            lu.solve_in_place(&mut self.dy)?;
-            self.stats.solve += t.elapsed();
-            // thesis eq. 2.40: converged when the scaled correction is below the tolerance
-            // (the residual criterion above is the other half); this also ends the
-            // iteration when the residual sits at its round-off floor.
-            let step_norm = self.dy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for k in 0..self.dy.len() {
-                self.dy[k] *= self.u[k];
-            }
-            if step_norm < tol {
-                for k in 0..y.len() {
-                    y[k] += self.dy[k];
+            loop {
+                // Newton direction in scaled variables: J_s dx = -r_s, dy = u dx.
+                let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
+                if !self.factored {
+                    lu.scale(&self.s, &self.u);
+                    let t = Instant::now();
+                    lu.factorise()?;
+                    self.factored = true;
+                    self.stats.factorisations += 1;
+                    self.stats.factorisation += t.elapsed();
                 }
-                sys.project(y);
-                return Ok(it + 1);
+                for k in 0..self.dy.len() {
+                    self.dy[k] = -self.r[k] / self.s[k];
+                }
+                let t = Instant::now();
+                lu.solve_in_place(&mut self.dy)?;
+                self.stats.solve += t.elapsed();
+                // thesis eq. 2.40: converged when the scaled correction is below the
+                // tolerance (the residual criterion above is the other half); this also
+                // ends the iteration when the residual sits at its round-off floor. With a
+                // kept Jacobian a small step says little about the residual: that case
+                // goes through the residual check below.
+                let step_norm = self.dy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for k in 0..self.dy.len() {
+                    self.dy[k] *= self.u[k];
+                }
+                if step_norm < tol && fresh {
+                    for k in 0..y.len() {
+                        y[k] += self.dy[k];
+                    }
+                    sys.project(y);
+                    return Ok(it + 1);
+                }
+                if !self.settings.reuse_jacobian {
+                    break;
+                }
+                // try the full step with the residual only; keep the factorisation if it
+                // contracts well enough
+                for k in 0..y.len() {
+                    self.y_trial[k] = y[k] + self.dy[k];
+                }
+                sys.project(&mut self.y_trial);
+                let t = Instant::now();
+                let res = sys.eval(&self.y_trial, &mut self.r_trial, &mut NoJacobian);
+                self.stats.evaluations += 1;
+                self.stats.assembly += t.elapsed();
+                if res.is_ok() {
+                    let (trial_norm, _) = max_norm(&self.r_trial, &self.s);
+                    if trial_norm.is_finite() && trial_norm <= CHORD_CONTRACTION * norm {
+                        y.copy_from_slice(&self.y_trial);
+                        std::mem::swap(&mut self.r, &mut self.r_trial);
+                        f = half_sq(&self.r, &self.s);
+                        if !fresh {
+                            self.stats.chord_iterations += 1;
+                        }
+                        fresh = false;
+                        continue 'iterations;
+                    }
+                }
+                if fresh {
+                    break;
+                }
+                // the kept Jacobian no longer serves: a fresh one at y, and the direction
+                // again with it
+                self.eval_with_jacobian(sys, &*y, false)?;
+                fresh = true;
             }
             // Line search on f = |r_s|^2 / 2; the Newton direction has slope -2 f.
             let mut lambda = 1.0;
@@ -436,9 +490,9 @@ impl Newton {
             std::mem::swap(&mut self.r, &mut self.r_trial);
             if !with_jac {
                 // the accepted trial was residual-only: refresh the Jacobian there
-                let yc = y.to_vec();
-                self.eval_with_jacobian(sys, &yc, false)?;
+                self.eval_with_jacobian(sys, &*y, false)?;
             }
+            fresh = true;
         }
         let (residual, worst_row) = max_norm(&self.r, &self.s);
         if residual < tol {
@@ -482,12 +536,38 @@ mod tests {
 
     #[test]
     fn converges_quadratically_on_a_toy_system() {
-        let mut n = Newton::new(NewtonSettings::default());
+        let mut n = Newton::new(NewtonSettings {
+            reuse_jacobian: false,
+            ..Default::default()
+        });
         let mut y = [1.0, 1.0];
         let it = n.solve(&mut Toy, &mut y).unwrap();
         assert!((y[0] - 2f64.sqrt()).abs() < 1e-10);
         assert!((y[1] - 2f64.sqrt().cbrt()).abs() < 1e-10);
         assert!(it <= 8, "{it}");
+        assert_eq!(n.stats.chord_iterations, 0);
+    }
+
+    #[test]
+    fn keeping_the_jacobian_reaches_the_same_root_with_fewer_factorisations() {
+        let mut full = Newton::new(NewtonSettings {
+            reuse_jacobian: false,
+            ..Default::default()
+        });
+        let mut chord = Newton::new(NewtonSettings {
+            reuse_jacobian: true,
+            ..Default::default()
+        });
+        // start near the root, where chord iterations contract well
+        let (mut a, mut b) = ([1.45, 1.1], [1.45, 1.1]);
+        full.solve(&mut Toy, &mut a).unwrap();
+        chord.solve(&mut Toy, &mut b).unwrap();
+        assert!((a[0] - b[0]).abs() < 1e-10 && (a[1] - b[1]).abs() < 1e-10);
+        let mut r = [0.0; 2];
+        Toy.eval(&b, &mut r, &mut NoJacobian).unwrap();
+        assert!(r.iter().all(|v| v.abs() < 1e-10), "residual {r:?}");
+        assert!(chord.stats.chord_iterations > 0, "{:?}", chord.stats);
+        assert!(chord.stats.factorisations < full.stats.factorisations);
     }
 
     #[test]
