@@ -28,28 +28,6 @@ fn default_config() -> Option<PathBuf> {
     p.exists().then_some(p)
 }
 
-async fn shutdown_signal() {
-    #[cfg(unix)]
-    {
-        use tokio::signal::unix::{signal, SignalKind};
-        match signal(SignalKind::terminate()) {
-            Ok(mut term) => {
-                tokio::select! {
-                    _ = tokio::signal::ctrl_c() => {}
-                    _ = term.recv() => {}
-                }
-            }
-            Err(_) => {
-                let _ = tokio::signal::ctrl_c().await;
-            }
-        }
-    }
-    #[cfg(not(unix))]
-    {
-        let _ = tokio::signal::ctrl_c().await;
-    }
-}
-
 #[tokio::main(flavor = "current_thread")]
 async fn main() -> ExitCode {
     let args = match RosArgs::from_env() {
@@ -92,7 +70,7 @@ async fn main() -> ExitCode {
             .collect::<Vec<_>>()
             .join(" + ")
     );
-    match run(&ctx, setup, shutdown_signal()).await {
+    match run(&ctx, setup, ringpack::ros::shutdown_signal()).await {
         Ok(summary) => {
             println!("{summary}");
             ExitCode::SUCCESS

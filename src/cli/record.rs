@@ -48,28 +48,6 @@ fn seconds(flag: &str, v: Option<f64>) -> Result<Option<Duration>, CliError> {
     }
 }
 
-async fn shutdown_signal() {
-    #[cfg(unix)]
-    {
-        use tokio::signal::unix::{signal, SignalKind};
-        match signal(SignalKind::terminate()) {
-            Ok(mut term) => {
-                tokio::select! {
-                    _ = tokio::signal::ctrl_c() => {}
-                    _ = term.recv() => {}
-                }
-            }
-            Err(_) => {
-                let _ = tokio::signal::ctrl_c().await;
-            }
-        }
-    }
-    #[cfg(not(unix))]
-    {
-        let _ = tokio::signal::ctrl_c().await;
-    }
-}
-
 /// Run `ringpack record` with the `--ros-args` of the command line.
 pub fn run(args: &RecordArgs, ros: &RosArgs) -> Result<(), CliError> {
     let opts = RecordOptions {
@@ -93,9 +71,15 @@ pub fn run(args: &RecordArgs, ros: &RosArgs) -> Result<(), CliError> {
             ctx.domain_id(),
             opts.out.display()
         );
-        record(&ctx, &resolver, &opts, shutdown_signal(), |_| {})
-            .await
-            .map_err(|e| CliError::Record(e.to_string()))
+        record(
+            &ctx,
+            &resolver,
+            &opts,
+            crate::ros::shutdown_signal(),
+            |_| {},
+        )
+        .await
+        .map_err(|e| CliError::Record(e.to_string()))
     })?;
     print!("{summary}");
     Ok(())

@@ -530,6 +530,17 @@ mod tests {
         g: f64,
     }
 
+    impl Relax {
+        fn new(lambda: f64) -> Self {
+            Self {
+                lambda,
+                history: vec![0.0; 2],
+                w: 0.0,
+                g: 0.0,
+            }
+        }
+    }
+
     impl NonlinearSystem for Relax {
         type Error = String;
         fn len(&self) -> usize {
@@ -586,12 +597,7 @@ mod tests {
     /// Error at t = 1 of y' = -(y - sin t), y(0) = 0, exact y = (sin t - cos t + e^-t)/2.
     fn error_at_one(scheme: Scheme, dt: f64) -> f64 {
         let mut st = stepper(scheme, dt, None);
-        let mut sys = Relax {
-            lambda: 1.0,
-            history: vec![0.0; 2],
-            w: 0.0,
-            g: 0.0,
-        };
+        let mut sys = Relax::new(1.0);
         let mut y = [0.0, 0.0];
         st.advance(&mut sys, &mut y, 0.0, 1.0, f64::sin, |_, _, _, _| {})
             .unwrap();
@@ -614,12 +620,7 @@ mod tests {
         // same number, whatever the step sequence (error control varies the steps)
         let mut st = stepper(Scheme::Bdf2, 0.2, Some(1e-5));
         st.dt_next = 1e-3;
-        let mut sys = Relax {
-            lambda: 50.0,
-            history: vec![0.0; 2],
-            w: 0.0,
-            g: 0.0,
-        };
+        let mut sys = Relax::new(50.0);
         let mut y = [1.0, 0.0];
         let (mut q, mut q_old) = (0.0, 0.0);
         st.advance(
@@ -641,12 +642,7 @@ mod tests {
         let run = |tol: f64| {
             let mut st = stepper(Scheme::Bdf2, 1.0, Some(tol));
             st.dt_next = 1e-3;
-            let mut sys = Relax {
-                lambda: 1.0,
-                history: vec![0.0; 2],
-                w: 0.0,
-                g: 0.0,
-            };
+            let mut sys = Relax::new(1.0);
             let mut y = [0.0, 0.0];
             st.advance(&mut sys, &mut y, 0.0, 5.0, f64::sin, |_, _, _, _| {})
                 .unwrap();
@@ -670,12 +666,7 @@ mod tests {
     #[test]
     fn continues_across_intervals_and_restarts_when_the_state_is_changed() {
         let mut st = stepper(Scheme::Bdf2, 0.1, None);
-        let mut sys = Relax {
-            lambda: 1.0,
-            history: vec![0.0; 2],
-            w: 0.0,
-            g: 0.0,
-        };
+        let mut sys = Relax::new(1.0);
         let mut y = [0.0, 0.0];
         let mut first = Vec::new();
         st.advance(&mut sys, &mut y, 0.0, 0.5, f64::sin, |_, _, w, _| {

@@ -44,3 +44,27 @@ pub mod topics {
     /// aggregator listens on `/diagnostics` whatever the node's namespace.
     pub const DIAGNOSTICS: &str = "/diagnostics";
 }
+
+/// Resolves on Ctrl-C (SIGINT) or, on Unix, SIGTERM: how the node and `ringpack record`
+/// learn to finish (close the recording, print the summary).
+pub async fn shutdown_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        match signal(SignalKind::terminate()) {
+            Ok(mut term) => {
+                tokio::select! {
+                    _ = tokio::signal::ctrl_c() => {}
+                    _ = term.recv() => {}
+                }
+            }
+            Err(_) => {
+                let _ = tokio::signal::ctrl_c().await;
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}
