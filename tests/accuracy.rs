@@ -7,8 +7,9 @@
 //! reference than backward Euler at the input interval (the scheme before issue 5), a
 //! tighter tolerance brings every measure closer, and blowby is within the 1 % criterion.
 //! What is NOT met yet (ignored test below): the full criteria (lift 0.5 µm, twist 1 %,
-//! pressures 1 %, oil 1 %); the lift error is set by the oil control ring's bounce after
-//! firing TDC (about 390-420 deg), see BENCHMARKS.md "Accuracy".
+//! pressures 1 %, oil 1 %); the lift error is set by fast ring transitions (at 10 cells the
+//! oil control ring's bounce after firing TDC, at 40 cells a top-ring transition), see
+//! BENCHMARKS.md "Accuracy".
 
 use std::path::Path;
 
