@@ -36,13 +36,14 @@ use clap::Parser;
 use futures::StreamExt;
 use ringpack::io::trace::load_engine_cycle;
 use ringpack::ros::args::RosArgs;
+use ringpack::ros::context::new_tool_node;
 use ringpack::ros::context::{domain_id_from, make_loopback_context};
 use ringpack::ros::msgs::{CylinderPressure, PistonKinematics, RingStates, RosMessage};
 use ringpack::ros::node::{reliable_qos, run, NodeSetup, RunSummary};
 use ringpack::ros::publisher::{messages, reference_sample, DEFAULT_EPOCH_S};
 use ringpack::ros::topics;
 use ringpack::run::simulation::Simulation;
-use ros2_client::{Name, NodeName, NodeOptions};
+use ros2_client::Name;
 
 /// How long one sample may take before it is counted lost.
 const SAMPLE_TIMEOUT: Duration = Duration::from_secs(10);
@@ -407,16 +408,7 @@ async fn drive(
         let full = resolver.try_resolve_topic(rel).map_err(|e| e.to_string())?;
         Name::parse(&full).map_err(|e| format!("{full}: {e:?}"))
     };
-    let node_name = NodeName::new(resolver.namespace(), "ringpack_node_bench")
-        .map_err(|e| format!("node name: {e:?}"))?;
-    let mut node = ctx
-        .new_node(
-            node_name,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(|e| format!("node: {e:?}"))?;
+    let mut node = new_tool_node(&ctx, resolver.namespace(), "ringpack_node_bench")?;
     let p_topic = node
         .create_topic(
             &name(topics::CYLINDER_PRESSURE)?,

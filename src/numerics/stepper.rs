@@ -222,7 +222,8 @@ pub struct Stepper {
     y_new: Vec<f64>,
     y_pred: Vec<f64>,
     hist_storage: Vec<f64>,
-    storage_new: Vec<f64>,
+    /// Storage of the newest state (the start state at a restart, else the converged
+    /// candidate of the current step).
     storage_trial: Vec<f64>,
     err_scales: Vec<f64>,
     err_vec: Vec<f64>,
@@ -242,7 +243,6 @@ impl Stepper {
             y_new: Vec::new(),
             y_pred: Vec::new(),
             hist_storage: Vec::new(),
-            storage_new: Vec::new(),
             storage_trial: Vec::new(),
             err_scales: Vec::new(),
             err_vec: Vec::new(),
@@ -313,9 +313,9 @@ impl Stepper {
             && self.history.y.last().is_some_and(|v| v.as_slice() == &*y);
         if !continues {
             self.history.clear();
-            self.storage_new.resize(n, 0.0);
-            sys.storage(y, &mut self.storage_new);
-            self.history.push(t0, y, &self.storage_new);
+            self.storage_trial.resize(n, 0.0);
+            sys.storage(y, &mut self.storage_trial);
+            self.history.push(t0, y, &self.storage_trial);
             if self.control.tolerance.is_some() {
                 // the first two steps have no error estimate (it needs a predictor of the
                 // scheme's order): start small and let the error test grow the step
@@ -377,7 +377,6 @@ impl Stepper {
                 }
                 match self.newton.solve(sys, &mut self.y_new) {
                     Ok(iterations) => {
-                        self.storage_trial.resize(n, 0.0);
                         sys.storage(&self.y_new, &mut self.storage_trial);
                         // local error estimate (Milne): predictor of the same order,
                         // filtered through the step's Newton matrix so that stiff

@@ -18,7 +18,7 @@
 use std::net::{IpAddr, Ipv4Addr};
 
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
-use ros2_client::Context;
+use ros2_client::{Context, Node, NodeName, NodeOptions};
 
 /// Environment variable: the DDS domain (0..=232), as in ROS 2.
 pub const ENV_DOMAIN_ID: &str = "ROS_DOMAIN_ID";
@@ -139,6 +139,20 @@ pub fn make_loopback_context(domain_id: u16) -> Result<Context, ContextError> {
 pub fn make_context(domain_id: Option<u16>) -> Result<Context, ContextError> {
     let domain = domain_id_from(domain_id, |k| std::env::var(k).ok())?;
     make_context_on(domain, dds_networks_from_env().as_deref())
+}
+
+/// A node `name` in `namespace` without rosout and parameter services: what the tools
+/// around the model node (scripted publisher, recorder, bench client) run. The error
+/// names the step that failed (`node name: ...` or `node: ...`).
+pub fn new_tool_node(ctx: &Context, namespace: &str, name: &str) -> Result<Node, String> {
+    let node_name = NodeName::new(namespace, name).map_err(|e| format!("node name: {e:?}"))?;
+    ctx.new_node(
+        node_name,
+        NodeOptions::new()
+            .enable_rosout(false)
+            .start_parameter_services(false),
+    )
+    .map_err(|e| format!("node: {e:?}"))
 }
 
 #[cfg(test)]

@@ -19,8 +19,9 @@
 
 use std::time::{Duration, Instant};
 
+use crate::ros::context::new_tool_node;
 use futures::StreamExt;
-use ros2_client::{Context, Name, NodeName, NodeOptions};
+use ros2_client::{Context, Name};
 
 use crate::physics::engine::EngineCycle;
 use crate::ros::args::NameResolver;
@@ -182,16 +183,8 @@ pub async fn run(
             .map_err(|e| PublisherError::Options(e.to_string()))?;
         Name::parse(&full).map_err(dds(rel))
     };
-    let node_name =
-        NodeName::new(resolver.namespace(), &opts.node_name).map_err(dds("node name"))?;
-    let mut node = ctx
-        .new_node(
-            node_name,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(dds("node"))?;
+    let mut node =
+        new_tool_node(ctx, resolver.namespace(), &opts.node_name).map_err(PublisherError::Dds)?;
     let p_topic = node
         .create_topic(
             &name(topics::CYLINDER_PRESSURE)?,

@@ -19,8 +19,9 @@ use std::path::PathBuf;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 
+use crate::ros::context::new_tool_node;
 use futures::stream::{Stream, StreamExt};
-use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Subscription};
+use ros2_client::{Context, Name, Node, Subscription};
 use serde::Serialize;
 
 use crate::io::bag::BagInfo;
@@ -156,16 +157,8 @@ pub async fn record(
 ) -> Result<RecordSummary, RecordRunError> {
     let started = Instant::now();
     let mut recorder = Recorder::create(&opts.out, resolver, opts.history_depth)?;
-    let node_name = NodeName::new(resolver.namespace(), resolver.node_name())
-        .map_err(|e| RecordRunError::Dds(format!("node name: {e:?}")))?;
-    let mut node = ctx
-        .new_node(
-            node_name,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(|e| RecordRunError::Dds(format!("node: {e:?}")))?;
+    let mut node = new_tool_node(ctx, resolver.namespace(), resolver.node_name())
+        .map_err(RecordRunError::Dds)?;
     let d = opts.history_depth;
     let cp = subscribe::<CylinderPressure>(&mut node, resolver, topics::CYLINDER_PRESSURE, d)?;
     let pk = subscribe::<PistonKinematics>(&mut node, resolver, topics::PISTON_KINEMATICS, d)?;
