@@ -18,27 +18,22 @@
 //! `(row, col)` call sequence as for [`super::sparse::SparseLu`]; entries coupling two
 //! different bands, or falling outside a band's bandwidth, make construction fail (the
 //! caller then uses the general sparse LU).
+//!
+//! Storage is one flat value array (bands, their border columns `B`, the sparse border
+//! rows `C` and `D`), so that replaying an evaluation is one indexed add per entry, with
+//! the row and column scaling applied on the way in ([`BorderedLu::writer`]). `C` is
+//! kept sparse (a border row touches a band either everywhere, as a ring's force does,
+//! or at one end, as a region's mass balance does), and the forward sweep of a border
+//! column starts at its first non-zero row.
 
 use super::sparse::LinearError;
 use crate::physics::assembly::Sink;
 use std::ops::Range;
 
-/// Where one recorded entry lives.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Loc {
-    /// Band `b`, local row, local column.
-    Band(usize, usize, usize),
-    /// Border column of band `b`: local row, border column.
-    B(usize, usize, usize),
-    /// Border row coupled to band `b`: border row, local column.
-    C(usize, usize, usize),
-    /// Border-border.
-    D(usize, usize),
-}
-
-/// One band block with its factorisation workspace.
+/// One band block: its shape, where its values live and its factorisation workspace.
 #[derive(Debug, Clone)]
 struct Band {
+    /// Global index of the band's first unknown.
     start: usize,
     n: usize,
     /// lower and upper half-bandwidths of the assembled matrix
@@ -47,45 +42,60 @@ struct Band {
     /// LAPACK-style band storage with `kl` extra superdiagonals for pivoting fill:
     /// entry (i, j) at `ab[j * ldab + (kl + ku + i - j)]`.
     ldab: usize,
-    ab: Vec<f64>,
+    /// Offset of the band storage (`ldab * n` values) in the flat value array.
+    ab: usize,
+    /// Offset of `B` restricted to `bcols` (column-major `n x bcols.len()`, becomes `W` in
+    /// place).
+    w: usize,
+    /// Offset of the non-zero entries of `C` (row by row, see `c_ptr`).
+    c: usize,
     piv: Vec<usize>,
     /// Border columns that are non-zero in this band's rows.
     bcols: Vec<usize>,
-    /// `B` restricted to `bcols`, column-major `n x bcols.len()`; becomes `W` in place.
-    w: Vec<f64>,
-    /// `C`, row-major `m x n`.
-    c: Vec<f64>,
+    /// First local row where each border column is non-zero.
+    bfirst: Vec<usize>,
     /// Border rows that are non-zero in `C`.
     crows: Vec<usize>,
+    /// Entries of border row `crows[k]` are `c_ptr[k]..c_ptr[k + 1]` (relative to `c`).
+    c_ptr: Vec<usize>,
+    /// Local column of every entry of `C`.
+    c_col: Vec<usize>,
 }
 
 impl Band {
-    #[inline]
-    fn idx(&self, i: usize, j: usize) -> usize {
-        j * self.ldab + (self.kl + self.ku + i - j)
+    fn ab_len(&self) -> usize {
+        self.ldab * self.n
     }
 
-    /// Banded LU with partial pivoting (LAPACK `gbtf2`).
-    fn factorise(&mut self) -> Result<(), LinearError> {
-        let (n, kl, ku) = (self.n, self.kl, self.ku);
+    /// Banded LU with partial pivoting (LAPACK `gbtf2`) of `ab`.
+    fn factorise(&mut self, ab: &mut [f64]) -> Result<(), LinearError> {
+        match self.kl {
+            // the flank bands: a cell's (pressure, oil fraction) couples to its neighbours
+            3 => self.factorise_k::<3>(ab),
+            _ => self.factorise_k::<0>(ab),
+        }
+    }
+
+    /// [`Self::factorise`] with the inner loops unrolled for `kl == KL` (`KL = 0`: any
+    /// `kl`, not unrolled).
+    fn factorise_k<const KL: usize>(&mut self, ab: &mut [f64]) -> Result<(), LinearError> {
+        let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
         let kv = ku + kl;
         // zero the fill-in rows
-        for j in 0..n {
-            for r in 0..kl {
-                self.ab[j * self.ldab + r] = 0.0;
-            }
+        for col in ab.chunks_exact_mut(ldab) {
+            col[..kl].fill(0.0);
         }
         let mut ju = 0usize;
         for j in 0..n {
             let km = kl.min(n - 1 - j);
+            let dj = j * ldab + kv;
             // pivot search in column j, rows j..=j+km
             let mut p = 0;
-            let mut best = self.ab[j * self.ldab + kv].abs();
-            for i in 1..=km {
-                let v = self.ab[j * self.ldab + kv + i].abs();
-                if v > best {
-                    best = v;
-                    p = i;
+            let mut best = ab[dj].abs();
+            for (i, v) in ab[dj + 1..=dj + km].iter().enumerate() {
+                if v.abs() > best {
+                    best = v.abs();
+                    p = i + 1;
                 }
             }
             self.piv[j] = j + p;
@@ -94,26 +104,37 @@ impl Band {
             }
             ju = ju.max((j + ku + p).min(n - 1));
             if p != 0 {
-                // swap rows j and j+p in columns j..=ju
+                // swap rows j and j+p in columns j..=ju: entry (j, c) at c * ldab + kv + j - c
                 for c in j..=ju {
-                    let a = self.idx(j, c);
-                    let b = self.idx(j + p, c);
-                    self.ab.swap(a, b);
+                    let a = c * ldab + kv + j - c;
+                    ab.swap(a, a + p);
                 }
             }
-            if km > 0 {
-                let d = self.ab[j * self.ldab + kv];
-                for i in 1..=km {
-                    self.ab[j * self.ldab + kv + i] /= d;
+            if km == 0 {
+                continue;
+            }
+            let (left, right) = ab.split_at_mut((j + 1) * ldab);
+            let d = left[dj];
+            left[dj + 1..=dj + km].iter_mut().for_each(|l| *l /= d);
+            let lcol = &left[dj + 1..=dj + km];
+            for c in (j + 1)..=ju {
+                // rows j..=j+km of column c, contiguous
+                let base = (c - j - 1) * ldab + kv + j - c;
+                let u = right[base];
+                if u == 0.0 {
+                    continue;
                 }
-                for c in (j + 1)..=ju {
-                    let u = self.ab[self.idx(j, c)];
-                    if u != 0.0 {
-                        for i in 1..=km {
-                            let l = self.ab[j * self.ldab + kv + i];
-                            let k = self.idx(j + i, c);
-                            self.ab[k] -= l * u;
-                        }
+                if KL > 0 && km == KL {
+                    let l: &[f64; KL] = lcol.try_into().expect("km == KL");
+                    let x: &mut [f64; KL] = (&mut right[base + 1..=base + KL])
+                        .try_into()
+                        .expect("km == KL");
+                    for i in 0..KL {
+                        x[i] -= l[i] * u;
+                    }
+                } else {
+                    for (x, l) in right[base + 1..=base + km].iter_mut().zip(lcol) {
+                        *x -= l * u;
                     }
                 }
             }
@@ -121,32 +142,62 @@ impl Band {
         Ok(())
     }
 
-    /// Solve `A x = b` in place with the factors.
-    fn solve(&self, x: &mut [f64]) {
-        let (n, kl, ku) = (self.n, self.kl, self.ku);
+    /// Solve `A x = b` in place with the factors in `ab`; `x[..first]` must be zero
+    /// (the forward sweep starts where `x` can first be non-zero).
+    fn solve(&self, ab: &[f64], x: &mut [f64], first: usize) {
+        match (self.kl, self.ku) {
+            (3, 3) => self.solve_k::<3, 6>(ab, x, first),
+            _ => self.solve_k::<0, 0>(ab, x, first),
+        }
+    }
+
+    /// [`Self::solve`] with the inner loops unrolled for `kl == KL` and `kl + ku == KV`
+    /// (`0, 0`: any bandwidths, not unrolled).
+    fn solve_k<const KL: usize, const KV: usize>(&self, ab: &[f64], x: &mut [f64], first: usize) {
+        let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
         let kv = ku + kl;
-        // forward: apply row interchanges and L
-        for j in 0..n {
+        // forward: apply row interchanges and L; rows j..=j+kl are zero for j + kl < first
+        for j in first.saturating_sub(kl)..n {
             let p = self.piv[j];
             if p != j {
                 x.swap(j, p);
             }
-            let km = kl.min(n - 1 - j);
             let xj = x[j];
-            if xj != 0.0 {
-                for i in 1..=km {
-                    x[j + i] -= self.ab[j * self.ldab + kv + i] * xj;
+            if xj == 0.0 {
+                continue;
+            }
+            let base = j * ldab + kv + 1;
+            if KL > 0 && j + KL < n {
+                let l: &[f64; KL] = ab[base..base + KL].try_into().expect("length KL");
+                let xs: &mut [f64; KL] = (&mut x[j + 1..j + 1 + KL]).try_into().expect("length KL");
+                for i in 0..KL {
+                    xs[i] -= l[i] * xj;
+                }
+            } else {
+                let km = kl.min(n - 1 - j);
+                for (xi, li) in x[j + 1..=j + km].iter_mut().zip(&ab[base..base + km]) {
+                    *xi -= li * xj;
                 }
             }
         }
-        // backward: U has bandwidth kl + ku
+        // backward: U has bandwidth kl + ku; column j holds rows j - kv..=j
         for j in (0..n).rev() {
-            x[j] /= self.ab[j * self.ldab + kv];
-            let xj = x[j];
-            if xj != 0.0 {
+            let dj = j * ldab + kv;
+            let xj = x[j] / ab[dj];
+            x[j] = xj;
+            if xj == 0.0 {
+                continue;
+            }
+            if KV > 0 && j >= KV {
+                let u: &[f64; KV] = ab[dj - KV..dj].try_into().expect("length KV");
+                let xs: &mut [f64; KV] = (&mut x[j - KV..j]).try_into().expect("length KV");
+                for i in 0..KV {
+                    xs[i] -= u[i] * xj;
+                }
+            } else {
                 let top = j.saturating_sub(kv);
-                for i in top..j {
-                    x[i] -= self.ab[self.idx(i, j)] * xj;
+                for (xi, ui) in x[top..j].iter_mut().zip(&ab[dj - (j - top)..dj]) {
+                    *xi -= ui * xj;
                 }
             }
         }
@@ -160,13 +211,15 @@ pub struct BorderedLu {
     bands: Vec<Band>,
     /// Global index of each border unknown.
     border: Vec<usize>,
-    /// Border-border block, row-major `m x m`.
-    d: Vec<f64>,
+    /// All values: per band `ab`, `W` and `C`, then `D` (row-major `m x m`) at `d`.
+    vals: Vec<f64>,
+    d: usize,
+    /// Slot in `vals` of every recorded entry, in call order.
+    slots: Vec<usize>,
     /// Schur complement and its LU factors, row-major.
     s: Vec<f64>,
     /// Row interchanges of the Schur LU.
     spiv: Vec<usize>,
-    locs: Vec<Loc>,
     rs: Vec<f64>,
 }
 
@@ -188,6 +241,11 @@ impl BorderedLu {
                 band_of[i] = b;
             }
         }
+        if let Some(&(r, c)) = entries.iter().find(|&&(r, c)| r >= n || c >= n) {
+            return Err(LinearError::Symbolic(format!(
+                "entry ({r}, {c}) is outside the {n} x {n} matrix"
+            )));
+        }
         let mut border_pos = vec![usize::MAX; n];
         let mut border = Vec::new();
         for i in 0..n {
@@ -197,10 +255,13 @@ impl BorderedLu {
             }
         }
         let m = border.len();
-        let mut kl = vec![0usize; bands.len()];
-        let mut ku = vec![0usize; bands.len()];
-        let mut bcols: Vec<Vec<usize>> = vec![Vec::new(); bands.len()];
-        let mut crows: Vec<Vec<usize>> = vec![Vec::new(); bands.len()];
+        let nb = bands.len();
+        let mut kl = vec![0usize; nb];
+        let mut ku = vec![0usize; nb];
+        // per band: border column -> first local row; (border row, local column) pairs
+        let mut bfirst: Vec<std::collections::BTreeMap<usize, usize>> =
+            vec![Default::default(); nb];
+        let mut cpairs: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nb];
         for &(r, c) in entries {
             match (band_of[r], band_of[c]) {
                 (br, bc) if br != usize::MAX && bc != usize::MAX => {
@@ -215,55 +276,94 @@ impl BorderedLu {
                         ku[br] = ku[br].max(c - r);
                     }
                 }
-                (br, usize::MAX) if br != usize::MAX => bcols[br].push(border_pos[c]),
-                (usize::MAX, bc) if bc != usize::MAX => crows[bc].push(border_pos[r]),
+                (br, usize::MAX) if br != usize::MAX => {
+                    let local = r - bands[br].start;
+                    let f = bfirst[br].entry(border_pos[c]).or_insert(local);
+                    *f = (*f).min(local);
+                }
+                (usize::MAX, bc) if bc != usize::MAX => {
+                    cpairs[bc].push((border_pos[r], c - bands[bc].start))
+                }
                 _ => {}
             }
         }
-        let mut bs = Vec::with_capacity(bands.len());
+        let mut offset = 0usize;
+        let mut bs = Vec::with_capacity(nb);
         for (b, r) in bands.iter().enumerate() {
             let len = r.len();
-            bcols[b].sort_unstable();
-            bcols[b].dedup();
-            crows[b].sort_unstable();
-            crows[b].dedup();
             let ldab = 2 * kl[b] + ku[b] + 1;
-            bs.push(Band {
+            let (bcols, first): (Vec<usize>, Vec<usize>) =
+                bfirst[b].iter().map(|(&c, &f)| (c, f)).unzip();
+            let pairs = &mut cpairs[b];
+            pairs.sort_unstable();
+            pairs.dedup();
+            let mut crows = Vec::new();
+            let mut c_ptr = vec![0usize];
+            let mut c_col = Vec::with_capacity(pairs.len());
+            for (k, &(row, col)) in pairs.iter().enumerate() {
+                if k == 0 || pairs[k - 1].0 != row {
+                    if k > 0 {
+                        c_ptr.push(k);
+                    }
+                    crows.push(row);
+                }
+                c_col.push(col);
+            }
+            if !pairs.is_empty() {
+                c_ptr.push(pairs.len());
+            }
+            let band = Band {
                 start: r.start,
                 n: len,
                 kl: kl[b],
                 ku: ku[b],
                 ldab,
-                ab: vec![0.0; ldab * len],
+                ab: offset,
+                w: offset + ldab * len,
+                c: offset + ldab * len + len * bcols.len(),
                 piv: vec![0; len],
-                w: vec![0.0; len * bcols[b].len()],
-                c: vec![0.0; m * len],
-                bcols: std::mem::take(&mut bcols[b]),
-                crows: std::mem::take(&mut crows[b]),
-            });
+                bcols,
+                bfirst: first,
+                crows,
+                c_ptr,
+                c_col,
+            };
+            offset = band.c + band.c_col.len();
+            bs.push(band);
         }
-        let locs = entries
+        let d = offset;
+        let slots = entries
             .iter()
             .map(|&(r, c)| match (band_of[r], band_of[c]) {
                 (br, bc) if br != usize::MAX && bc != usize::MAX => {
-                    Loc::Band(br, r - bs[br].start, c - bs[br].start)
+                    let b = &bs[br];
+                    let (i, j) = (r - b.start, c - b.start);
+                    b.ab + j * b.ldab + (b.kl + b.ku + i - j)
                 }
                 (br, usize::MAX) if br != usize::MAX => {
-                    let k = bs[br].bcols.binary_search(&border_pos[c]).unwrap_or(0);
-                    Loc::B(br, r - bs[br].start, k)
+                    let b = &bs[br];
+                    let k = b.bcols.binary_search(&border_pos[c]).unwrap_or(0);
+                    b.w + k * b.n + (r - b.start)
                 }
-                (usize::MAX, bc) if bc != usize::MAX => Loc::C(bc, border_pos[r], c - bs[bc].start),
-                _ => Loc::D(border_pos[r], border_pos[c]),
+                (usize::MAX, bc) if bc != usize::MAX => {
+                    let b = &bs[bc];
+                    let k = b.crows.binary_search(&border_pos[r]).unwrap_or(0);
+                    let cols = &b.c_col[b.c_ptr[k]..b.c_ptr[k + 1]];
+                    let e = cols.binary_search(&(c - b.start)).unwrap_or(0);
+                    b.c + b.c_ptr[k] + e
+                }
+                _ => d + border_pos[r] * m + border_pos[c],
             })
             .collect();
         Ok(Self {
             n,
             bands: bs,
             border,
-            d: vec![0.0; m * m],
+            vals: vec![0.0; d + m * m],
+            d,
+            slots,
             s: vec![0.0; m * m],
             spiv: vec![0; m],
-            locs,
             rs: vec![0.0; m],
         })
     }
@@ -273,71 +373,42 @@ impl BorderedLu {
         self.n
     }
 
-    /// Zero the values and return a sink replaying the recorded sequence.
-    pub fn writer(&mut self) -> BorderedWriter<'_> {
-        for b in &mut self.bands {
-            b.ab.iter_mut().for_each(|v| *v = 0.0);
-            b.w.iter_mut().for_each(|v| *v = 0.0);
-            b.c.iter_mut().for_each(|v| *v = 0.0);
-        }
-        self.d.iter_mut().for_each(|v| *v = 0.0);
+    /// Zero the values and return a sink replaying the recorded sequence into the scaled
+    /// matrix `diag(row_scale_inv) J diag(col_scale)` (both of length [`Self::dim`]).
+    pub fn writer<'a>(
+        &'a mut self,
+        row_scale_inv: &'a [f64],
+        col_scale: &'a [f64],
+    ) -> BorderedWriter<'a> {
+        self.vals.fill(0.0);
         BorderedWriter {
-            lu: self,
+            vals: &mut self.vals,
+            slots: &self.slots,
+            row_scale_inv,
+            col_scale,
             cursor: 0,
-        }
-    }
-
-    /// Scale to `diag(1/row_scale) J diag(col_scale)`.
-    pub fn scale(&mut self, row_scale: &[f64], col_scale: &[f64]) {
-        let m = self.border.len();
-        for bi in 0..self.bands.len() {
-            let start = self.bands[bi].start;
-            let border = &self.border;
-            let b = &mut self.bands[bi];
-            for j in 0..b.n {
-                for i in j.saturating_sub(b.ku)..(j + b.kl + 1).min(b.n) {
-                    let k = b.idx(i, j);
-                    b.ab[k] *= col_scale[start + j] / row_scale[start + i];
-                }
-            }
-            for (k, &bc) in b.bcols.iter().enumerate() {
-                let cs = col_scale[border[bc]];
-                for i in 0..b.n {
-                    b.w[k * b.n + i] *= cs / row_scale[start + i];
-                }
-            }
-            for &r in &b.crows {
-                let rsc = row_scale[border[r]];
-                for j in 0..b.n {
-                    b.c[r * b.n + j] *= col_scale[start + j] / rsc;
-                }
-            }
-        }
-        for r in 0..m {
-            for c in 0..m {
-                self.d[r * m + c] *= col_scale[self.border[c]] / row_scale[self.border[r]];
-            }
         }
     }
 
     /// Factorise: bands, `W = A^-1 B`, and the dense Schur complement.
     pub fn factorise(&mut self) -> Result<(), LinearError> {
         let m = self.border.len();
-        self.s.copy_from_slice(&self.d);
+        self.s.copy_from_slice(&self.vals[self.d..]);
         for b in &mut self.bands {
-            b.factorise()?;
             let n = b.n;
-            let mut w = std::mem::take(&mut b.w);
-            for k in 0..b.bcols.len() {
-                b.solve(&mut w[k * n..(k + 1) * n]);
+            let blk = &mut self.vals[b.ab..b.c + b.c_col.len()];
+            let (ab, rest) = blk.split_at_mut(b.ab_len());
+            let (w, c) = rest.split_at_mut(n * b.bcols.len());
+            b.factorise(ab)?;
+            for (k, wk) in w.chunks_exact_mut(n).enumerate() {
+                b.solve(ab, wk, b.bfirst[k]);
             }
-            b.w = w;
             // S -= C W on the non-zero rows of C and columns bcols
-            for &r in &b.crows {
-                let crow = &b.c[r * n..(r + 1) * n];
-                for (k, &bc) in b.bcols.iter().enumerate() {
-                    let wk = &b.w[k * n..(k + 1) * n];
-                    let dot: f64 = crow.iter().zip(wk).map(|(a, b)| a * b).sum();
+            for (ci, &r) in b.crows.iter().enumerate() {
+                let range = b.c_ptr[ci]..b.c_ptr[ci + 1];
+                let (cv, cc) = (&c[range.clone()], &b.c_col[range]);
+                for (wk, &bc) in w.chunks_exact(n).zip(&b.bcols) {
+                    let dot: f64 = cv.iter().zip(cc).map(|(v, &j)| v * wk[j]).sum();
                     self.s[r * m + bc] -= dot;
                 }
             }
@@ -384,11 +455,18 @@ impl BorderedLu {
         }
         // y_b = A_b^-1 r_b; r_s -= C_b y_b
         for b in &self.bands {
+            let ab = &self.vals[b.ab..b.ab + b.ab_len()];
+            let c = &self.vals[b.c..b.c + b.c_col.len()];
             let xb = &mut x[b.start..b.start + b.n];
-            b.solve(xb);
-            for &r in &b.crows {
-                let crow = &b.c[r * b.n..(r + 1) * b.n];
-                self.rs[r] -= crow.iter().zip(xb.iter()).map(|(a, v)| a * v).sum::<f64>();
+            b.solve(ab, xb, 0);
+            for (ci, &r) in b.crows.iter().enumerate() {
+                let range = b.c_ptr[ci]..b.c_ptr[ci + 1];
+                let dot: f64 = c[range.clone()]
+                    .iter()
+                    .zip(&b.c_col[range])
+                    .map(|(v, &j)| v * xb[j])
+                    .sum();
+                self.rs[r] -= dot;
             }
         }
         // x_s = S^-1 r_s: the factorisation swapped whole rows (multipliers included),
@@ -414,11 +492,11 @@ impl BorderedLu {
         }
         // x_b = y_b - W_b x_s
         for b in &self.bands {
+            let w = &self.vals[b.w..b.w + b.n * b.bcols.len()];
             let xb = &mut x[b.start..b.start + b.n];
-            for (k, &bc) in b.bcols.iter().enumerate() {
+            for (wk, &bc) in w.chunks_exact(b.n).zip(&b.bcols) {
                 let v = self.rs[bc];
                 if v != 0.0 {
-                    let wk = &b.w[k * b.n..(k + 1) * b.n];
                     for (xi, wi) in xb.iter_mut().zip(wk) {
                         *xi -= wi * v;
                     }
@@ -436,32 +514,20 @@ impl BorderedLu {
     }
 }
 
-/// Replays values into the bordered storage.
+/// Replays values into the bordered storage, scaled on the way in.
 pub struct BorderedWriter<'a> {
-    lu: &'a mut BorderedLu,
+    vals: &'a mut [f64],
+    slots: &'a [usize],
+    row_scale_inv: &'a [f64],
+    col_scale: &'a [f64],
     cursor: usize,
 }
 
 impl Sink for BorderedWriter<'_> {
     #[inline]
-    fn add(&mut self, _row: usize, _col: usize, value: f64) {
-        let m = self.lu.border.len();
-        match self.lu.locs[self.cursor] {
-            Loc::Band(b, i, j) => {
-                let band = &mut self.lu.bands[b];
-                let k = band.idx(i, j);
-                band.ab[k] += value;
-            }
-            Loc::B(b, i, k) => {
-                let band = &mut self.lu.bands[b];
-                band.w[k * band.n + i] += value;
-            }
-            Loc::C(b, r, j) => {
-                let band = &mut self.lu.bands[b];
-                band.c[r * band.n + j] += value;
-            }
-            Loc::D(r, c) => self.lu.d[r * m + c] += value,
-        }
+    fn add(&mut self, row: usize, col: usize, value: f64) {
+        let s = self.slots[self.cursor];
+        self.vals[s] += value * self.row_scale_inv[row] * self.col_scale[col];
         self.cursor += 1;
     }
 }
@@ -482,57 +548,22 @@ mod tests {
         }
     }
 
-    #[test]
-    fn solves_a_bordered_band_system_like_a_dense_solver() {
-        // two bands of 12 (bandwidth 3, with zero diagonals that need pivoting) and a
-        // border of 4; dense reference by Gaussian elimination
-        let n = 28;
-        let bands: [Range<usize>; 2] = [0..12, 12..24];
-        let mut rng = Lcg(3);
-        let mut entries = Vec::new();
-        let mut values = Vec::new();
-        for b in &bands {
-            for i in b.clone() {
-                for j in b.clone() {
-                    if i.abs_diff(j) <= 3 {
-                        entries.push((i, j));
-                        values.push(if i == j && i % 3 == 0 {
-                            0.0
-                        } else {
-                            rng.next() + if i == j { 2.0 } else { 0.0 }
-                        });
-                    }
-                }
-                for s in 24..28 {
-                    if (i + s) % 2 == 0 {
-                        entries.push((i, s));
-                        values.push(rng.next());
-                        entries.push((s, i));
-                        values.push(rng.next());
-                    }
-                }
-            }
-        }
-        for r in 24..28 {
-            for c in 24..28 {
-                entries.push((r, c));
-                // no diagonal boost: the Schur complement needs row interchanges
-                values.push(rng.next());
-            }
-        }
-        let mut lu = BorderedLu::new(n, &bands, &entries).unwrap();
+    /// Solve the bordered system given by `entries`/`values` (duplicates summed), scaled
+    /// by powers of ten, and compare with the known solution through the dense matrix.
+    fn check(n: usize, bands: &[Range<usize>], entries: &[(usize, usize)], values: &[f64]) {
+        let mut lu = BorderedLu::new(n, bands, entries).unwrap();
         let mut dense = DenseSink::new(n);
+        // scaled: diag(1/rs) J diag(cs)
+        let rs: Vec<f64> = (0..n).map(|i| 10f64.powi((i % 7) as i32 - 3)).collect();
+        let cs: Vec<f64> = (0..n).map(|i| 10f64.powi((i % 5) as i32 - 2)).collect();
+        let rs_inv: Vec<f64> = rs.iter().map(|v| 1.0 / v).collect();
         {
-            let mut w = lu.writer();
-            for (&(r, c), &v) in entries.iter().zip(&values) {
+            let mut w = lu.writer(&rs_inv, &cs);
+            for (&(r, c), &v) in entries.iter().zip(values) {
                 w.add(r, c, v);
                 dense.add(r, c, v);
             }
         }
-        // scaled: diag(1/rs) J diag(cs)
-        let rs: Vec<f64> = (0..n).map(|i| 10f64.powi((i % 7) as i32 - 3)).collect();
-        let cs: Vec<f64> = (0..n).map(|i| 10f64.powi((i % 5) as i32 - 2)).collect();
-        lu.scale(&rs, &cs);
         let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
         let mut b = vec![0.0; n];
         for r in 0..n {
@@ -545,6 +576,117 @@ mod tests {
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-8, "{i}: {} vs {}", b[i], x[i]);
         }
+    }
+
+    /// Band entries of half-width 3 for `bands`, with zero diagonals every third row (so
+    /// that the band LU must pivot).
+    fn band_entries(bands: &[Range<usize>], rng: &mut Lcg) -> (Vec<(usize, usize)>, Vec<f64>) {
+        let mut entries = Vec::new();
+        let mut values = Vec::new();
+        for b in bands {
+            for i in b.clone() {
+                for j in b.clone() {
+                    if i.abs_diff(j) <= 3 {
+                        entries.push((i, j));
+                        values.push(if i == j && i % 3 == 0 {
+                            0.0
+                        } else {
+                            rng.next() + if i == j { 2.0 } else { 0.0 }
+                        });
+                    }
+                }
+            }
+        }
+        (entries, values)
+    }
+
+    /// Dense border-border block without a diagonal boost (the Schur complement needs row
+    /// interchanges).
+    fn border_block(
+        border: Range<usize>,
+        rng: &mut Lcg,
+        e: &mut Vec<(usize, usize)>,
+        v: &mut Vec<f64>,
+    ) {
+        for r in border.clone() {
+            for c in border.clone() {
+                e.push((r, c));
+                v.push(rng.next());
+            }
+        }
+    }
+
+    #[test]
+    fn solves_a_bordered_band_system_like_a_dense_solver() {
+        // two bands of 12 and a border of 4 coupled to every other row
+        let bands = [0..12, 12..24];
+        let mut rng = Lcg(3);
+        let (mut entries, mut values) = band_entries(&bands, &mut rng);
+        for b in &bands {
+            for i in b.clone() {
+                for s in 24..28 {
+                    if (i + s) % 2 == 0 {
+                        entries.push((i, s));
+                        values.push(rng.next());
+                        entries.push((s, i));
+                        values.push(rng.next());
+                    }
+                }
+            }
+        }
+        border_block(24..28, &mut rng, &mut entries, &mut values);
+        check(28, &bands, &entries, &values);
+    }
+
+    #[test]
+    fn border_coupled_at_one_end_of_a_band_and_duplicate_entries() {
+        // like a region's pressure: border columns that touch only the last rows (or only
+        // the first) of a band, so the forward sweep starts late; border rows that touch
+        // a few cells, written twice (duplicates are summed)
+        let bands = [0..16, 16..30];
+        let mut rng = Lcg(11);
+        let (mut entries, mut values) = band_entries(&bands, &mut rng);
+        for (row, col) in [(14, 30), (15, 30), (13, 31), (16, 31), (17, 32), (29, 32)] {
+            entries.push((row, col));
+            values.push(rng.next());
+        }
+        for (row, col) in [
+            (30, 15),
+            (30, 15),
+            (30, 14),
+            (31, 16),
+            (32, 29),
+            (32, 0),
+            (31, 31),
+        ] {
+            entries.push((row, col));
+            values.push(rng.next());
+        }
+        border_block(30..33, &mut rng, &mut entries, &mut values);
+        check(33, &bands, &entries, &values);
+    }
+
+    #[test]
+    fn other_bandwidths_take_the_general_path() {
+        // half-width 2 (not the unrolled flank case): band entries |i - j| <= 2
+        let bands = [0..10, 10..19];
+        let mut rng = Lcg(5);
+        let (mut entries, mut values): (Vec<_>, Vec<_>) = band_entries(&bands, &mut rng)
+            .0
+            .into_iter()
+            .zip(band_entries(&bands, &mut Lcg(5)).1)
+            .filter(|&((i, j), _)| i.abs_diff(j) <= 2)
+            .unzip();
+        for i in [0, 4, 9, 10, 18] {
+            entries.push((i, 19));
+            values.push(rng.next());
+            entries.push((19, i));
+            values.push(rng.next());
+        }
+        border_block(19..21, &mut rng, &mut entries, &mut values);
+        entries.push((20, 3));
+        values.push(rng.next());
+        check(21, &bands, &entries, &values);
     }
 
     #[test]

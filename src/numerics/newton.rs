@@ -78,16 +78,10 @@ impl Linear {
             Linear::Bordered(l) => l.dim(),
         }
     }
-    fn writer(&mut self) -> LinearWriter<'_> {
+    fn writer<'a>(&'a mut self, row_inv: &'a [f64], col: &'a [f64]) -> LinearWriter<'a> {
         match self {
-            Linear::Sparse(l) => LinearWriter::Sparse(l.writer()),
-            Linear::Bordered(l) => LinearWriter::Bordered(l.writer()),
-        }
-    }
-    fn scale(&mut self, row: &[f64], col: &[f64]) {
-        match self {
-            Linear::Sparse(l) => l.scale(row, col),
-            Linear::Bordered(l) => l.scale(row, col),
+            Linear::Sparse(l) => LinearWriter::Sparse(l.writer(row_inv, col)),
+            Linear::Bordered(l) => LinearWriter::Bordered(l.writer(row_inv, col)),
         }
     }
     fn factorise(&mut self) -> Result<(), LinearError> {
@@ -209,6 +203,10 @@ pub struct Newton {
     y_trial: Vec<f64>,
     u: Vec<f64>,
     s: Vec<f64>,
+    /// `1 / s`: the Jacobian is scaled as it is written.
+    s_inv: Vec<f64>,
+    /// Print every iteration to stderr (`RINGPACK_DEBUG_NEWTON` set when created).
+    debug: bool,
 }
 
 fn max_norm(r: &[f64], s: &[f64]) -> (f64, usize) {
@@ -246,6 +244,8 @@ impl Newton {
             y_trial: Vec::new(),
             u: Vec::new(),
             s: Vec::new(),
+            s_inv: Vec::new(),
+            debug: std::env::var_os("RINGPACK_DEBUG_NEWTON").is_some(),
         }
     }
 
@@ -269,6 +269,7 @@ impl Newton {
         self.y_trial = vec![0.0; n];
         self.u = vec![1.0; n];
         self.s = vec![1.0; n];
+        self.s_inv = vec![1.0; n];
         let mut rec = PatternRecorder::default();
         sys.eval(y, &mut self.r, &mut rec)
             .map_err(|e| NewtonError::Eval(e.to_string()))?;
@@ -294,7 +295,7 @@ impl Newton {
     ) -> Result<(), NewtonError> {
         let t = Instant::now();
         let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        let mut w = lu.writer();
+        let mut w = lu.writer(&self.s_inv, &self.u);
         let r = if into_trial {
             &mut self.r_trial
         } else {
@@ -316,7 +317,6 @@ impl Newton {
             return Err(LinearError::NonFinite.into());
         }
         if !self.factored {
-            lu.scale(&self.s, &self.u);
             let t = Instant::now();
             lu.factorise()?;
             self.stats.factorisations += 1;
@@ -346,6 +346,9 @@ impl Newton {
         self.stats.solves += 1;
         sys.project(y);
         sys.scales(y, &mut self.u, &mut self.s);
+        for (i, s) in self.s_inv.iter_mut().zip(&self.s) {
+            *i = 1.0 / s;
+        }
         self.eval_with_jacobian(sys, y, false)?;
         let mut f = half_sq(&self.r, &self.s);
         let tol = self.settings.tolerance;
@@ -358,7 +361,7 @@ impl Newton {
                     "non-finite residual in row {worst}"
                 )));
             }
-            if std::env::var_os("RINGPACK_DEBUG_NEWTON").is_some() {
+            if self.debug {
                 let w0 = worst & !1;
                 eprintln!(
                     "newton it {it}: |r_s| = {norm:.3e} at row {worst}, f = {f:.3e}; y[{w0}..] = {:?} r_s = {:?}",
@@ -374,7 +377,6 @@ impl Newton {
                 // Newton direction in scaled variables: J_s dx = -r_s, dy = u dx.
                 let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
                 if !self.factored {
-                    lu.scale(&self.s, &self.u);
                     let t = Instant::now();
                     lu.factorise()?;
                     self.factored = true;

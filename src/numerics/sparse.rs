@@ -37,9 +37,6 @@ pub struct SparseLu {
     row_idx: Vec<usize>,
     /// CSC slot of each recorded `add` call, in call order.
     slot: Vec<usize>,
-    /// Row and column of each CSC slot.
-    slot_row: Vec<usize>,
-    slot_col: Vec<usize>,
     /// Values, CSC order.
     pub values: Vec<f64>,
     symbolic: SymbolicLu<usize>,
@@ -67,13 +64,9 @@ impl SparseLu {
         pairs.dedup();
         let mut col_ptr = vec![0usize; n + 1];
         let mut row_idx = Vec::with_capacity(pairs.len());
-        let mut slot_row = Vec::with_capacity(pairs.len());
-        let mut slot_col = Vec::with_capacity(pairs.len());
         for &(c, r) in &pairs {
             col_ptr[c + 1] += 1;
             row_idx.push(r);
-            slot_row.push(r);
-            slot_col.push(c);
         }
         for c in 0..n {
             col_ptr[c + 1] += col_ptr[c];
@@ -106,8 +99,6 @@ impl SparseLu {
             col_ptr,
             row_idx,
             slot,
-            slot_row,
-            slot_col,
             values: vec![0.0; nnz],
             symbolic,
             numeric: NumericLu::new(),
@@ -126,21 +117,22 @@ impl SparseLu {
         self.row_idx.len()
     }
 
-    /// Zero the values and return a sink that replays the recorded call sequence.
-    pub fn writer(&mut self) -> SlotWriter<'_> {
-        self.values.iter_mut().for_each(|v| *v = 0.0);
+    /// Zero the values and return a sink that replays the recorded call sequence into the
+    /// scaled matrix `diag(row_scale_inv) J diag(col_scale)` (both of length
+    /// [`Self::dim`]).
+    pub fn writer<'a>(
+        &'a mut self,
+        row_scale_inv: &'a [f64],
+        col_scale: &'a [f64],
+    ) -> SlotWriter<'a> {
+        self.values.fill(0.0);
         self.factorised = false;
         SlotWriter {
             values: &mut self.values,
             slot: &self.slot,
+            row_scale_inv,
+            col_scale,
             cursor: 0,
-        }
-    }
-
-    /// Scale the matrix to `diag(1/row_scale) J diag(col_scale)`.
-    pub fn scale(&mut self, row_scale: &[f64], col_scale: &[f64]) {
-        for (k, v) in self.values.iter_mut().enumerate() {
-            *v *= col_scale[self.slot_col[k]] / row_scale[self.slot_row[k]];
         }
     }
 
@@ -199,6 +191,8 @@ impl SparseLu {
 pub struct SlotWriter<'a> {
     values: &'a mut [f64],
     slot: &'a [usize],
+    row_scale_inv: &'a [f64],
+    col_scale: &'a [f64],
     cursor: usize,
 }
 
@@ -211,9 +205,9 @@ impl SlotWriter<'_> {
 
 impl Sink for SlotWriter<'_> {
     #[inline]
-    fn add(&mut self, _row: usize, _col: usize, value: f64) {
+    fn add(&mut self, row: usize, col: usize, value: f64) {
         let s = self.slot[self.cursor];
-        self.values[s] += value;
+        self.values[s] += value * self.row_scale_inv[row] * self.col_scale[col];
         self.cursor += 1;
     }
 }
@@ -242,7 +236,7 @@ mod tests {
         }
         let mut lu = SparseLu::new(3, &rec.entries).unwrap();
         {
-            let mut w = lu.writer();
+            let mut w = lu.writer(&[1.0; 3], &[1.0; 3]);
             for &(r, c, v) in &adds {
                 w.add(r, c, v);
             }
@@ -263,7 +257,7 @@ mod tests {
         let entries = [(0, 0), (1, 0)];
         let mut lu = SparseLu::new(2, &entries).unwrap();
         {
-            let mut w = lu.writer();
+            let mut w = lu.writer(&[1.0; 2], &[1.0; 2]);
             w.add(0, 0, 1.0);
             w.add(1, 0, 1.0);
         }

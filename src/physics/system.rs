@@ -1099,14 +1099,14 @@ mod solver_check {
         let mut lu = BorderedLu::new(n, &pack.flank_blocks(), &rec.entries).unwrap();
         let mut dense = DenseSink::new(n);
         sys.eval(&y0, &mut r, &mut dense).unwrap();
-        {
-            let mut w = lu.writer();
-            sys.eval(&y0, &mut r, &mut w).unwrap();
-        }
         let mut u = vec![0.0; n];
         let mut s = vec![0.0; n];
         pack.scales_into(2e-5, &y0, &mut u, &mut s);
-        lu.scale(&s, &u);
+        let s_inv: Vec<f64> = s.iter().map(|v| 1.0 / v).collect();
+        {
+            let mut w = lu.writer(&s_inv, &u);
+            sys.eval(&y0, &mut r, &mut w).unwrap();
+        }
         lu.factorise().unwrap();
         let mut x: Vec<f64> = (0..n).map(|k| -r[k] / s[k]).collect();
         let b = x.clone();
