@@ -26,8 +26,7 @@
 //! or at one end, as a region's mass balance does), and the forward sweep of a border
 //! column starts at its first non-zero row.
 
-use super::sparse::LinearError;
-use crate::physics::assembly::Sink;
+use super::sparse::{LinearError, SlotWriter};
 use std::ops::Range;
 
 /// One band block: its shape, where its values live and its factorisation workspace.
@@ -379,15 +378,9 @@ impl BorderedLu {
         &'a mut self,
         row_scale_inv: &'a [f64],
         col_scale: &'a [f64],
-    ) -> BorderedWriter<'a> {
+    ) -> SlotWriter<'a> {
         self.vals.fill(0.0);
-        BorderedWriter {
-            vals: &mut self.vals,
-            slots: &self.slots,
-            row_scale_inv,
-            col_scale,
-            cursor: 0,
-        }
+        SlotWriter::new(&mut self.vals, &self.slots, row_scale_inv, col_scale)
     }
 
     /// Factorise: bands, `W = A^-1 B`, and the dense Schur complement.
@@ -514,28 +507,10 @@ impl BorderedLu {
     }
 }
 
-/// Replays values into the bordered storage, scaled on the way in.
-pub struct BorderedWriter<'a> {
-    vals: &'a mut [f64],
-    slots: &'a [usize],
-    row_scale_inv: &'a [f64],
-    col_scale: &'a [f64],
-    cursor: usize,
-}
-
-impl Sink for BorderedWriter<'_> {
-    #[inline]
-    fn add(&mut self, row: usize, col: usize, value: f64) {
-        let s = self.slots[self.cursor];
-        self.vals[s] += value * self.row_scale_inv[row] * self.col_scale[col];
-        self.cursor += 1;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::assembly::DenseSink;
+    use crate::physics::assembly::{DenseSink, Sink};
 
     struct Lcg(u64);
     impl Lcg {

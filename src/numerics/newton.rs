@@ -6,7 +6,7 @@
 //! iterate is projected onto the physical set (the system's `project`), which keeps oil
 //! fractions in [0, 1] and pressures positive.
 
-use super::bordered::{BorderedLu, BorderedWriter};
+use super::bordered::BorderedLu;
 use super::sparse::{LinearError, SlotWriter, SparseLu};
 use crate::physics::assembly::{NoJacobian, PatternRecorder, Sink};
 use std::ops::Range;
@@ -55,22 +55,6 @@ enum Linear {
     Bordered(BorderedLu),
 }
 
-/// A sink writing into whichever solver is in use.
-enum LinearWriter<'a> {
-    Sparse(SlotWriter<'a>),
-    Bordered(BorderedWriter<'a>),
-}
-
-impl Sink for LinearWriter<'_> {
-    #[inline]
-    fn add(&mut self, row: usize, col: usize, value: f64) {
-        match self {
-            LinearWriter::Sparse(w) => w.add(row, col, value),
-            LinearWriter::Bordered(w) => w.add(row, col, value),
-        }
-    }
-}
-
 impl Linear {
     fn dim(&self) -> usize {
         match self {
@@ -78,10 +62,10 @@ impl Linear {
             Linear::Bordered(l) => l.dim(),
         }
     }
-    fn writer<'a>(&'a mut self, row_inv: &'a [f64], col: &'a [f64]) -> LinearWriter<'a> {
+    fn writer<'a>(&'a mut self, row_inv: &'a [f64], col: &'a [f64]) -> SlotWriter<'a> {
         match self {
-            Linear::Sparse(l) => LinearWriter::Sparse(l.writer(row_inv, col)),
-            Linear::Bordered(l) => LinearWriter::Bordered(l.writer(row_inv, col)),
+            Linear::Sparse(l) => l.writer(row_inv, col),
+            Linear::Bordered(l) => l.writer(row_inv, col),
         }
     }
     fn factorise(&mut self) -> Result<(), LinearError> {

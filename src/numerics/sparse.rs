@@ -127,13 +127,7 @@ impl SparseLu {
     ) -> SlotWriter<'a> {
         self.values.fill(0.0);
         self.factorised = false;
-        SlotWriter {
-            values: &mut self.values,
-            slot: &self.slot,
-            row_scale_inv,
-            col_scale,
-            cursor: 0,
-        }
+        SlotWriter::new(&mut self.values, &self.slot, row_scale_inv, col_scale)
     }
 
     /// Numeric LU of the current values (the symbolic analysis is reused).
@@ -187,7 +181,8 @@ impl SparseLu {
     }
 }
 
-/// Replays values into the slots recorded for the pattern.
+/// Replays values into the slots recorded for a pattern, scaled on the way in: the writer
+/// of both [`SparseLu`] and [`super::bordered::BorderedLu`].
 pub struct SlotWriter<'a> {
     values: &'a mut [f64],
     slot: &'a [usize],
@@ -196,7 +191,24 @@ pub struct SlotWriter<'a> {
     cursor: usize,
 }
 
-impl SlotWriter<'_> {
+impl<'a> SlotWriter<'a> {
+    /// A writer adding the `k`-th entry, times `row_scale_inv[row] * col_scale[col]`, to
+    /// `values[slot[k]]`.
+    pub fn new(
+        values: &'a mut [f64],
+        slot: &'a [usize],
+        row_scale_inv: &'a [f64],
+        col_scale: &'a [f64],
+    ) -> Self {
+        Self {
+            values,
+            slot,
+            row_scale_inv,
+            col_scale,
+            cursor: 0,
+        }
+    }
+
     /// Number of entries written so far (must equal the recorded count).
     pub fn written(&self) -> usize {
         self.cursor
