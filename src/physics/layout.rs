@@ -43,6 +43,15 @@ pub enum Region {
     Unknown(usize),
 }
 
+/// Name of unknown region `k` (any layout): `groove_1`, `land_2`, `groove_2`, ...
+pub fn region_name(k: usize) -> String {
+    if k.is_multiple_of(2) {
+        format!("groove_{}", k / 2 + 1)
+    } else {
+        format!("land_{}", k / 2 + 2)
+    }
+}
+
 /// Indices of every unknown for `n_rings` rings with `cells` control volumes per flank.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Layout {
@@ -165,11 +174,7 @@ impl Layout {
 
     /// Name of unknown region `k`: `groove_1`, `land_2`, `groove_2`, ...
     pub fn region_name(&self, k: usize) -> String {
-        if k.is_multiple_of(2) {
-            format!("groove_{}", k / 2 + 1)
-        } else {
-            format!("land_{}", k / 2 + 2)
-        }
+        region_name(k)
     }
 
     /// Which kind of unknown an index is, for diagnostics.

@@ -112,12 +112,37 @@ pub struct Accuracy {
     pub lift_at: (usize, f64),
     /// Largest |twist - reference| over the reference twist range of the ring, max over rings.
     pub twist_of_range: f64,
+    /// Where it is: ring index and crank angle, deg since the recorded cycle's start.
+    pub twist_at: (usize, f64),
     /// Largest |p - reference| over the region's reference peak, max over regions.
     pub pressure_of_peak: f64,
+    /// Where it is: region index (0 = groove 1, 1 = land 2, ...) and crank angle, deg.
+    pub pressure_at: (usize, f64),
     /// |blowby - reference| / |reference|.
     pub blowby: f64,
     /// Largest reservoir oil error, relative as in the module docs.
     pub oil: f64,
+}
+
+/// The largest `|run - reference| / scale(reference series)` over series and samples, with
+/// the series index and the angle where it is.
+fn worst(
+    reference: &[Vec<f64>],
+    run: &[Vec<f64>],
+    angle_deg: &[f64],
+    scale: impl Fn(&[f64]) -> f64,
+) -> (f64, (usize, f64)) {
+    let mut best = (0.0, (0, angle_deg.first().copied().unwrap_or(0.0)));
+    for (i, (a, b)) in reference.iter().zip(run).enumerate() {
+        let s = scale(a);
+        for ((x, y), &angle) in a.iter().zip(b).zip(angle_deg) {
+            let d = (x - y).abs() / s;
+            if d > best.0 {
+                best = (d, (i, angle));
+            }
+        }
+    }
+    best
 }
 
 /// Acceptance limits for an [`Accuracy`].
@@ -166,48 +191,28 @@ impl Accuracy {
         {
             return Err(ShapeError("different numbers of rings or regions".into()));
         }
-        let max_diff = |a: &[f64], b: &[f64]| {
-            a.iter()
-                .zip(b)
-                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-        };
         let range = |a: &[f64]| {
             let (lo, hi) = a
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
                     (l.min(v), h.max(v))
                 });
-            hi - lo
+            (hi - lo).max(f64::MIN_POSITIVE)
         };
-        let lift_m = reference
-            .lift_m
-            .iter()
-            .zip(&run.lift_m)
-            .fold(0.0f64, |m, (a, b)| m.max(max_diff(a, b)));
-        // where the lift differs most: (ring, recorded sample)
-        let mut lift_at = (0, 0.0);
-        for (i, (a, b)) in reference.lift_m.iter().zip(&run.lift_m).enumerate() {
-            for (k, (x, y)) in a.iter().zip(b).enumerate() {
-                if (x - y).abs() == lift_m {
-                    lift_at = (i, reference.angle_deg[k]);
-                }
-            }
-        }
-        let twist_of_range = reference
-            .twist_rad
-            .iter()
-            .zip(&run.twist_rad)
-            .fold(0.0f64, |m, (a, b)| {
-                m.max(max_diff(a, b) / range(a).max(f64::MIN_POSITIVE))
-            });
-        let pressure_of_peak = reference
-            .region_pressure_pa
-            .iter()
-            .zip(&run.region_pressure_pa)
-            .fold(0.0f64, |m, (a, b)| {
-                let peak = a.iter().fold(0.0f64, |p, v| p.max(v.abs()));
-                m.max(max_diff(a, b) / peak.max(f64::MIN_POSITIVE))
-            });
+        let peak = |a: &[f64]| {
+            a.iter()
+                .fold(0.0f64, |p, v| p.max(v.abs()))
+                .max(f64::MIN_POSITIVE)
+        };
+        let angles = &reference.angle_deg;
+        let (lift_m, lift_at) = worst(&reference.lift_m, &run.lift_m, angles, |_| 1.0);
+        let (twist_of_range, twist_at) = worst(&reference.twist_rad, &run.twist_rad, angles, range);
+        let (pressure_of_peak, pressure_at) = worst(
+            &reference.region_pressure_pa,
+            &run.region_pressure_pa,
+            angles,
+            peak,
+        );
         let blowby = (run.blowby_kg - reference.blowby_kg).abs()
             / reference.blowby_kg.abs().max(f64::MIN_POSITIVE);
         let largest = reference
@@ -228,7 +233,9 @@ impl Accuracy {
             lift_m,
             lift_at,
             twist_of_range,
+            twist_at,
             pressure_of_peak,
+            pressure_at,
             blowby,
             oil,
         })
@@ -269,11 +276,21 @@ impl Accuracy {
             format!("{:.0} %", limits.twist_of_range * 100.0),
             self.twist_of_range <= limits.twist_of_range,
         );
+        s += &format!(
+            "    (largest at ring {}, {:.1} deg)\n",
+            self.twist_at.0 + 1,
+            self.twist_at.1
+        );
         s += &line(
             "region pressure / peak",
             format!("{:.3} %", self.pressure_of_peak * 100.0),
             format!("{:.0} %", limits.pressure_of_peak * 100.0),
             self.pressure_of_peak <= limits.pressure_of_peak,
+        );
+        s += &format!(
+            "    (largest in {}, {:.1} deg)\n",
+            crate::physics::layout::region_name(self.pressure_at.0),
+            self.pressure_at.1
         );
         s += &line(
             "blowby",
@@ -326,11 +343,19 @@ mod tests {
         let r = rec(5e-6, 3e5, 1.0, 2.0);
         let a = Accuracy::compare(&r, &rec(5.4e-6, 3.03e5, 1.02, 2.0)).unwrap();
         assert!((a.lift_m - 0.4e-6).abs() < 1e-12);
+        assert_eq!(a.lift_at, (0, 1.0));
         assert!((a.pressure_of_peak - 0.01).abs() < 1e-9, "{a:?}");
+        assert_eq!(a.pressure_at, (0, 1.0));
         assert!((a.blowby - 0.02).abs() < 1e-12);
         assert_eq!(a.twist_of_range, 0.0);
         assert!(!a.within(&Limits::ISSUE_5), "blowby 2 % is outside");
         assert!(Accuracy::compare(&r, &r).unwrap().within(&Limits::ISSUE_5));
+        // where the twist differs: ring 0 at the last sample, relative to its 2e-3 range
+        let mut t = r.clone();
+        t.twist_rad[0][2] = 2.1e-3;
+        let a = Accuracy::compare(&r, &t).unwrap();
+        assert!((a.twist_of_range - 0.05).abs() < 1e-9);
+        assert_eq!(a.twist_at, (0, 2.0));
     }
 
     #[test]
