@@ -173,7 +173,7 @@ ringpack:
     solver:
       cells_per_flank: 40          # as the HD baseline
       max_step_deg: 0.25           # at most one input interval
-      min_step_deg: 1.0e-5         # below this the step is reported as failed
+      min_step_deg: 1.0e-8         # below this the step is reported as failed (1e-5 was too coarse: docs/config.md)
       newton_tolerance: 1.0e-10    # scaled residual, max norm
       max_newton_iterations: 12    # before the step is cut
       time_scheme: bdf2            # second order in time (backward_euler: first order)

@@ -1,6 +1,6 @@
 //! Solver accuracy against a reference run (issue 5): one cycle of the HD diesel baseline
 //! at a small cell count, every setting compared with the reference of
-//! `ringpack::run::accuracy::reference_solver` (BDF2, local error 1e-6, steps <= 0.05 deg)
+//! `ringpack::run::accuracy::reference_solver` (BDF2, local error 1e-7, steps <= 0.05 deg)
 //! on ring lift, twist, region pressures, blowby and reservoir oil.
 //!
 //! What is shown here: the default (BDF2 with error control) is far closer to the

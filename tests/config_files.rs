@@ -1,4 +1,4 @@
-//! Every example engine in `config/` loads with `Config::load`.
+//! Every example engine in `config/` loads with `Config::load` and starts.
 
 use std::path::Path;
 
@@ -63,4 +63,39 @@ fn example_engines_match_the_thesis() {
         si110.engine_cycle.cylinder_pressure.synthetic.mode,
         ringpack::physics::engine::PressureMode::Motored
     );
+}
+
+/// Every example engine starts at its own resolution (40 cells): the first 30 deg of the
+/// first cycle advance without a solver failure. Regression: with error-controlled BDF2
+/// and `min_step_deg` 1e-5, `si_500mbar_firing.yaml` stopped at 2 deg ("no convergence at
+/// the minimum step"), at 10 % and at 90 % initial groove fill (the draining study's
+/// start): a cell of the top ring's lower flank, full of oil, cavitating while the ring
+/// lifts, where Newton only converges at steps below 1e-5 deg.
+#[test]
+fn every_example_engine_runs_its_first_30_degrees() {
+    use ringpack::io::trace::load_engine_cycle;
+    use ringpack::run::offline::run_samples;
+    use ringpack::run::simulation::Simulation;
+
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("config");
+    let cases = [
+        ("hd_diesel_baseline.yaml", None),
+        ("si_110mbar_motored.yaml", None),
+        ("si_150mbar_motored.yaml", None),
+        ("si_500mbar_firing.yaml", None),
+        ("si_500mbar_firing.yaml", Some(0.9)),
+    ];
+    for (name, fill) in cases {
+        let mut cfg = Config::load(&dir.join(name)).unwrap_or_else(|e| panic!("{e}"));
+        if let Some(f) = fill {
+            cfg.ring_pack.rings[0].initial_groove_oil_fill = f;
+        }
+        let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
+        let interval = cfg.output.input_interval_deg;
+        let samples = (30.0 / interval).round() as u64 + 1;
+        let mut sim = Simulation::new(cfg.ring_pack.clone(), &cfg.solver);
+        if let Err(e) = run_samples(&mut sim, &cycle, interval, 0..samples, |_, _, _, _| {}) {
+            panic!("{name} (top groove fill {fill:?}): {e}");
+        }
+    }
 }

@@ -38,7 +38,7 @@ pub struct BenchArgs {
     /// iterations; off by default, see `NewtonSettings::reuse_jacobian`).
     #[arg(long)]
     pub jacobian_reuse: bool,
-    /// Also run the reference (BDF2, local error 1e-6, steps <= 0.05 deg, same cells)
+    /// Also run the reference (BDF2, local error 1e-7, steps <= 0.05 deg, same cells)
     /// over the warm-up and first timed cycle and print how far this setting's results
     /// are from it, against the criteria of issue 5.
     #[arg(long)]

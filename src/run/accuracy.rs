@@ -309,7 +309,9 @@ impl Accuracy {
 }
 
 /// The reference settings for `solver`: the same model resolution, BDF2 with a local
-/// error tolerance of 1e-6, steps of at most 0.05 deg, Newton to 1e-11.
+/// error tolerance of 1e-7, steps of at most 0.05 deg, Newton to 1e-11. (At 1e-6 the
+/// reference itself was 1.25 % of the twist range from one at 1e-7, above the 1 %
+/// criterion; BENCHMARKS.md, "Accuracy".)
 pub fn reference_solver(solver: &SolverParams) -> SolverParams {
     SolverParams {
         max_step_deg: 0.05,
@@ -317,7 +319,7 @@ pub fn reference_solver(solver: &SolverParams) -> SolverParams {
         newton_tolerance: 1e-11,
         max_newton_iterations: solver.max_newton_iterations.max(20),
         time_scheme: crate::numerics::params::TimeScheme::Bdf2,
-        local_error_tolerance: 1e-6,
+        local_error_tolerance: 1e-7,
         ..solver.clone()
     }
 }

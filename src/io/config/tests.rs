@@ -175,7 +175,7 @@ fn geometry_consistency_is_checked() {
     ));
     assert!(e.contains("output.output_interval_deg = 0.6"), "{e}");
     // min step above max step.
-    let e = err(&edited("min_step_deg: 1.0e-5", "min_step_deg: 0.5"));
+    let e = err(&edited("min_step_deg: 1.0e-8", "min_step_deg: 0.5"));
     assert!(e.contains("solver.min_step_deg = 0.5"), "{e}");
     // NaN is never in range.
     let e = err(&edited("tension_n: 30.0", "tension_n: .nan"));
