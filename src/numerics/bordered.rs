@@ -49,6 +49,8 @@ struct Band {
     /// Offset of the non-zero entries of `C` (row by row, see `c_ptr`).
     c: usize,
     piv: Vec<usize>,
+    /// Reciprocals of the diagonal of `U`.
+    inv_diag: Vec<f64>,
     /// Border columns that are non-zero in this band's rows.
     bcols: Vec<usize>,
     /// First local row where each border column is non-zero.
@@ -109,12 +111,13 @@ impl Band {
                     ab.swap(a, a + p);
                 }
             }
+            let inv = 1.0 / ab[dj];
+            self.inv_diag[j] = inv;
             if km == 0 {
                 continue;
             }
             let (left, right) = ab.split_at_mut((j + 1) * ldab);
-            let d = left[dj];
-            left[dj + 1..=dj + km].iter_mut().for_each(|l| *l /= d);
+            left[dj + 1..=dj + km].iter_mut().for_each(|l| *l *= inv);
             let lcol = &left[dj + 1..=dj + km];
             for c in (j + 1)..=ju {
                 // rows j..=j+km of column c, contiguous
@@ -141,62 +144,82 @@ impl Band {
         Ok(())
     }
 
-    /// Solve `A x = b` in place with the factors in `ab`; `x[..first]` must be zero
-    /// (the forward sweep starts where `x` can first be non-zero).
-    fn solve(&self, ab: &[f64], x: &mut [f64], first: usize) {
+    /// Solve `A X = B` in place with the factors in `ab` for the columns of `cols`
+    /// (column-major, `n` rows each, `first.len()` columns); column `k` must be zero above
+    /// row `first[k]` (its forward sweep starts where it can first be non-zero). The
+    /// columns are swept together, row by row: each column is a chain of dependent
+    /// updates, and interleaving them lets the processor overlap the chains.
+    fn solve(&self, ab: &[f64], cols: &mut [f64], first: &[usize]) {
         match (self.kl, self.ku) {
-            (3, 3) => self.solve_k::<3, 6>(ab, x, first),
-            _ => self.solve_k::<0, 0>(ab, x, first),
+            (3, 3) => self.solve_k::<3, 6>(ab, cols, first),
+            _ => self.solve_k::<0, 0>(ab, cols, first),
         }
     }
 
     /// [`Self::solve`] with the inner loops unrolled for `kl == KL` and `kl + ku == KV`
     /// (`0, 0`: any bandwidths, not unrolled).
-    fn solve_k<const KL: usize, const KV: usize>(&self, ab: &[f64], x: &mut [f64], first: usize) {
+    fn solve_k<const KL: usize, const KV: usize>(
+        &self,
+        ab: &[f64],
+        cols: &mut [f64],
+        first: &[usize],
+    ) {
         let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
         let kv = ku + kl;
-        // forward: apply row interchanges and L; rows j..=j+kl are zero for j + kl < first
-        for j in first.saturating_sub(kl)..n {
+        let start = first.iter().min().map_or(0, |f| f.saturating_sub(kl));
+        // forward: apply row interchanges and L; rows j..=j+kl of a column are zero for
+        // j + kl < first, so the interchange and the update are no-ops there
+        for j in start..n {
             let p = self.piv[j];
-            if p != j {
-                x.swap(j, p);
-            }
-            let xj = x[j];
-            if xj == 0.0 {
-                continue;
-            }
             let base = j * ldab + kv + 1;
-            if KL > 0 && j + KL < n {
-                let l: &[f64; KL] = ab[base..base + KL].try_into().expect("length KL");
-                let xs: &mut [f64; KL] = (&mut x[j + 1..j + 1 + KL]).try_into().expect("length KL");
-                for i in 0..KL {
-                    xs[i] -= l[i] * xj;
+            for (x, &f) in cols.chunks_exact_mut(n).zip(first) {
+                if j + kl < f {
+                    continue;
                 }
-            } else {
-                let km = kl.min(n - 1 - j);
-                for (xi, li) in x[j + 1..=j + km].iter_mut().zip(&ab[base..base + km]) {
-                    *xi -= li * xj;
+                if p != j {
+                    x.swap(j, p);
+                }
+                let xj = x[j];
+                if xj == 0.0 {
+                    continue;
+                }
+                if KL > 0 && j + KL < n {
+                    let l: &[f64; KL] = ab[base..base + KL].try_into().expect("length KL");
+                    let xs: &mut [f64; KL] =
+                        (&mut x[j + 1..j + 1 + KL]).try_into().expect("length KL");
+                    for i in 0..KL {
+                        xs[i] -= l[i] * xj;
+                    }
+                } else {
+                    let km = kl.min(n - 1 - j);
+                    for (xi, li) in x[j + 1..=j + km].iter_mut().zip(&ab[base..base + km]) {
+                        *xi -= li * xj;
+                    }
                 }
             }
         }
-        // backward: U has bandwidth kl + ku; column j holds rows j - kv..=j
+        // backward: U has bandwidth kl + ku; column j holds rows j - kv..=j; the
+        // reciprocal of the diagonal keeps a division off every chain
         for j in (0..n).rev() {
             let dj = j * ldab + kv;
-            let xj = x[j] / ab[dj];
-            x[j] = xj;
-            if xj == 0.0 {
-                continue;
-            }
-            if KV > 0 && j >= KV {
-                let u: &[f64; KV] = ab[dj - KV..dj].try_into().expect("length KV");
-                let xs: &mut [f64; KV] = (&mut x[j - KV..j]).try_into().expect("length KV");
-                for i in 0..KV {
-                    xs[i] -= u[i] * xj;
+            let inv = self.inv_diag[j];
+            for x in cols.chunks_exact_mut(n) {
+                let xj = x[j] * inv;
+                x[j] = xj;
+                if xj == 0.0 {
+                    continue;
                 }
-            } else {
-                let top = j.saturating_sub(kv);
-                for (xi, ui) in x[top..j].iter_mut().zip(&ab[dj - (j - top)..dj]) {
-                    *xi -= ui * xj;
+                if KV > 0 && j >= KV {
+                    let u: &[f64; KV] = ab[dj - KV..dj].try_into().expect("length KV");
+                    let xs: &mut [f64; KV] = (&mut x[j - KV..j]).try_into().expect("length KV");
+                    for i in 0..KV {
+                        xs[i] -= u[i] * xj;
+                    }
+                } else {
+                    let top = j.saturating_sub(kv);
+                    for (xi, ui) in x[top..j].iter_mut().zip(&ab[dj - (j - top)..dj]) {
+                        *xi -= ui * xj;
+                    }
                 }
             }
         }
@@ -321,6 +344,7 @@ impl BorderedLu {
                 w: offset + ldab * len,
                 c: offset + ldab * len + len * bcols.len(),
                 piv: vec![0; len],
+                inv_diag: vec![0.0; len],
                 bcols,
                 bfirst: first,
                 crows,
@@ -393,9 +417,7 @@ impl BorderedLu {
             let (ab, rest) = blk.split_at_mut(b.ab_len());
             let (w, c) = rest.split_at_mut(n * b.bcols.len());
             b.factorise(ab)?;
-            for (k, wk) in w.chunks_exact_mut(n).enumerate() {
-                b.solve(ab, wk, b.bfirst[k]);
-            }
+            b.solve(ab, w, &b.bfirst);
             // S -= C W on the non-zero rows of C and columns bcols
             for (ci, &r) in b.crows.iter().enumerate() {
                 let range = b.c_ptr[ci]..b.c_ptr[ci + 1];
@@ -451,7 +473,7 @@ impl BorderedLu {
             let ab = &self.vals[b.ab..b.ab + b.ab_len()];
             let c = &self.vals[b.c..b.c + b.c_col.len()];
             let xb = &mut x[b.start..b.start + b.n];
-            b.solve(ab, xb, 0);
+            b.solve(ab, xb, &[0]);
             for (ci, &r) in b.crows.iter().enumerate() {
                 let range = b.c_ptr[ci]..b.c_ptr[ci + 1];
                 let dot: f64 = c[range.clone()]
