@@ -15,9 +15,9 @@
 //! is formed for the (few) non-zero columns of `B_b`, the Schur complement
 //! `S = D - sum C_b W_b` is factorised densely, and a solve is two band sweeps and one
 //! dense solve. The cost is linear in the number of cells. The caller supplies the same
-//! `(row, col)` call sequence as for [`super::sparse::SparseLu`]; entries coupling two
-//! different bands, or falling outside a band's bandwidth, make construction fail (the
-//! caller then uses the general sparse LU).
+//! `(row, col)` call sequence as for [`super::sparse::SparseLu`] (the bandwidths are
+//! read off it); entries coupling two different bands, or an empty band, make
+//! construction fail (the caller then uses the general sparse LU).
 //!
 //! Storage is one flat value array (bands, their border columns `B`, the sparse border
 //! rows `C` and `D`), so that replaying an evaluation is one indexed add per entry, with
@@ -254,6 +254,9 @@ impl BorderedLu {
     ) -> Result<Self, LinearError> {
         let mut band_of = vec![usize::MAX; n];
         for (b, r) in bands.iter().enumerate() {
+            if r.is_empty() {
+                return Err(LinearError::Symbolic(format!("band {b} is empty")));
+            }
             for i in r.clone() {
                 if i >= n || band_of[i] != usize::MAX {
                     return Err(LinearError::Symbolic(format!(
@@ -690,5 +693,8 @@ mod tests {
     fn coupling_between_bands_is_refused() {
         let r = BorderedLu::new(4, &[0..2, 2..4], &[(0, 0), (0, 3)]);
         assert!(r.is_err());
+        // so are an empty band and an entry outside the matrix
+        assert!(BorderedLu::new(4, &[0..2, 2..2], &[(0, 0)]).is_err());
+        assert!(BorderedLu::new(4, &[0..2], &[(0, 4)]).is_err());
     }
 }
