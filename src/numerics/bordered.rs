@@ -695,6 +695,6 @@ mod tests {
         assert!(r.is_err());
         // so are an empty band and an entry outside the matrix
         assert!(BorderedLu::new(4, &[0..2, 2..2], &[(0, 0)]).is_err());
-        assert!(BorderedLu::new(4, &[0..2], &[(0, 4)]).is_err());
+        assert!(BorderedLu::new(4, &[0..2, 2..4], &[(0, 4)]).is_err());
     }
 }
