@@ -671,10 +671,10 @@ mod tests {
         // half-width 2 (not the unrolled flank case): band entries |i - j| <= 2
         let bands = [0..10, 10..19];
         let mut rng = Lcg(5);
-        let (mut entries, mut values): (Vec<_>, Vec<_>) = band_entries(&bands, &mut rng)
-            .0
+        let (e, v) = band_entries(&bands, &mut rng);
+        let (mut entries, mut values): (Vec<_>, Vec<_>) = e
             .into_iter()
-            .zip(band_entries(&bands, &mut Lcg(5)).1)
+            .zip(v)
             .filter(|&((i, j), _)| i.abs_diff(j) <= 2)
             .unzip();
         for i in [0, 4, 9, 10, 18] {
