@@ -258,6 +258,9 @@ impl Accuracy {
                 if ok { "ok" } else { "EXCEEDED" }
             )
         };
+        // where a criterion's largest difference is
+        let place =
+            |what: String, angle_deg: f64| format!("    (largest {what}, {angle_deg:.1} deg)\n");
         let mut s = String::new();
         s += &line(
             "ring lift",
@@ -265,32 +268,26 @@ impl Accuracy {
             format!("{:.1} um", limits.lift_m * 1e6),
             self.lift_m <= limits.lift_m,
         );
-        s += &format!(
-            "    (largest at ring {}, {:.1} deg)\n",
-            self.lift_at.0 + 1,
-            self.lift_at.1
-        );
+        s += &place(format!("at ring {}", self.lift_at.0 + 1), self.lift_at.1);
         s += &line(
             "twist / range",
             format!("{:.3} %", self.twist_of_range * 100.0),
             format!("{:.0} %", limits.twist_of_range * 100.0),
             self.twist_of_range <= limits.twist_of_range,
         );
-        s += &format!(
-            "    (largest at ring {}, {:.1} deg)\n",
-            self.twist_at.0 + 1,
-            self.twist_at.1
-        );
+        s += &place(format!("at ring {}", self.twist_at.0 + 1), self.twist_at.1);
         s += &line(
             "region pressure / peak",
             format!("{:.3} %", self.pressure_of_peak * 100.0),
             format!("{:.0} %", limits.pressure_of_peak * 100.0),
             self.pressure_of_peak <= limits.pressure_of_peak,
         );
-        s += &format!(
-            "    (largest in {}, {:.1} deg)\n",
-            crate::physics::layout::region_name(self.pressure_at.0),
-            self.pressure_at.1
+        s += &place(
+            format!(
+                "in {}",
+                crate::physics::layout::region_name(self.pressure_at.0)
+            ),
+            self.pressure_at.1,
         );
         s += &line(
             "blowby",
