@@ -5,6 +5,7 @@ use std::path::Path;
 
 use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
+use ringpack::numerics::params::TimeScheme;
 use ringpack::physics::system::Observation;
 use ringpack::run::offline::input_sample;
 use ringpack::run::simulation::{Simulation, Totals};
@@ -63,9 +64,24 @@ fn outer_oil_in(t: &Totals) -> f64 {
 /// included) must agree.
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle() {
+    conserves_over_a_cycle(None);
+}
+
+/// The same balances with TR-BDF2, whose trapezoidal stage also weights the flows at the
+/// start of the stage.
+#[test]
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_tr_bdf2() {
+    conserves_over_a_cycle(Some(TimeScheme::TrBdf2));
+}
+
+/// Run the balances with the configuration's time scheme, or `scheme` instead.
+fn conserves_over_a_cycle(scheme: Option<TimeScheme>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = CELLS;
+    if let Some(s) = scheme {
+        cfg.solver.time_scheme = s;
+    }
     let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
     let interval = cfg.output.input_interval_deg;
     let warm = (WARM_UP_DEG / interval).round() as u64;
@@ -120,13 +136,13 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle() {
     let sim_gas = sim.gas_balance_rel_error(&obs1);
     let sim_oil = sim.oil_balance_rel_error(&obs1);
     println!(
-        "cycle after {WARM_UP_DEG} deg warm-up, N = {CELLS}: gas inventory {gas0:.6e} -> \
+        "{:?}, cycle after {WARM_UP_DEG} deg warm-up, N = {CELLS}: gas inventory {gas0:.6e} -> \
          {gas1:.6e} kg, cylinder -> pack {cyl_in:.6e} kg, blowby {blowby:.6e} kg, \
          rel error {gas_err:.3e}; oil {oil0:.6e} -> {oil1:.6e} kg, in at TOD/BOD \
          {oil_in:.6e} kg, rel error {oil_err:.3e}; worst groove oil rel error \
          {groove_err:.3e}; since the first sample: gas {sim_gas:.3e}, oil {sim_oil:.3e}; \
          {} steps, {} rejected",
-        sim.stepper.stats.accepted, sim.stepper.stats.rejected
+        cfg.solver.time_scheme, sim.stepper.stats.accepted, sim.stepper.stats.rejected
     );
     assert!(gas_err < TOLERANCE, "gas balance off by {gas_err:e}");
     assert!(oil_err < TOLERANCE, "oil balance off by {oil_err:e}");

@@ -17,7 +17,8 @@ pub struct SolverParams {
     pub newton_tolerance: f64,
     /// Newton iterations per step before the step is cut, count.
     pub max_newton_iterations: usize,
-    /// Time discretisation: `bdf2` (second order) or `backward_euler` (first order).
+    /// Time discretisation: `bdf2` (second order), `tr_bdf2` (second order, two stages) or
+    /// `backward_euler` (first order).
     pub time_scheme: TimeScheme,
     /// Local-error tolerance of the adaptive step, dimensionless (largest, over the
     /// unknowns, estimated local error relative to `max(scale, |value|)`); 0 turns the error
@@ -34,4 +35,7 @@ pub enum TimeScheme {
     Bdf2,
     /// Backward Euler, first order.
     BackwardEuler,
+    /// TR-BDF2, second order, two implicit stages per step (far less damping of resolved
+    /// oscillations than BDF2).
+    TrBdf2,
 }

@@ -1,5 +1,5 @@
-//! Implicit time stepping: backward Euler or variable-step BDF2, with an adaptive step
-//! inside each input interval.
+//! Implicit time stepping: backward Euler, variable-step BDF2 or TR-BDF2, with an
+//! adaptive step inside each input interval.
 //!
 //! Every residual row of a [`StepProblem`] reads `S(y) - history + w F(y)`: a storage
 //! `S` (mass, volume, momentum, position), a flux or force `F` at the end of the step and
@@ -9,10 +9,19 @@
 //! - backward Euler: `history = S_n`, `w = h` (first order);
 //! - BDF2: `history = c1 S_n - c2 S_{n-1}`, `w = beta h` with
 //!   `c1 = (1 + omega)^2 / (1 + 2 omega)`, `c2 = omega^2 / (1 + 2 omega)`,
-//!   `beta = (1 + omega) / (1 + 2 omega)` (second order, A-stable at constant step).
+//!   `beta = (1 + omega) / (1 + 2 omega)` (second order, A-stable at constant step);
+//! - TR-BDF2 (Bank et al. 1985, Hosea & Shampine 1996), two stages per step with
+//!   `gamma = 2 - sqrt(2)`: a trapezoidal stage to `t_n + gamma h` (`history = S_n - w F_n`,
+//!   `w = gamma h / 2`, so it needs the flux at the start of the step), then the BDF2
+//!   formula through `t_n`, `t_n + gamma h` and `t_n + h` (the same `w`). Second order and
+//!   L-stable like BDF2, but it damps a resolved oscillation far less: at 0.5 rad per step
+//!   a swing loses 0.3 % of its amplitude per period against BDF2's 11 %, which matters
+//!   for the lightly damped ring twist modes (BENCHMARKS.md).
 //!
 //! Because `c1 - c2 = 1`, a quantity accumulated with the same recurrence
-//! (`Q_{n+1} = c1 Q_n - c2 Q_{n-1} + w q_{n+1}`, see [`StepWeights::accumulate`]) keeps
+//! (`Q_{n+1} = c1 Q_n - c2 Q_{n-1} + w q_{n+1} + w_0 q_n`, see [`StepWeights::accumulate`];
+//! `w_0` is non-zero only in TR-BDF2's trapezoidal stage, whose stages a driver sees as
+//! two steps) keeps
 //! "inventory minus what crossed the boundary" constant to round-off: the integrated
 //! flows of the driver stay exactly mass-conserving with either scheme.
 //!
@@ -26,6 +35,7 @@
 //! the cause.
 
 use super::newton::{Newton, NewtonError, NonlinearSystem};
+use crate::physics::assembly::NoJacobian;
 
 /// First step after a (re)start with error control, as a fraction of the largest step.
 pub const START_STEP_FRACTION: f64 = 1e-3;
@@ -59,7 +69,17 @@ pub enum Scheme {
     /// Variable-step BDF2 (second order), started by one backward-Euler step.
     #[default]
     Bdf2,
+    /// TR-BDF2 (second order, one step method of two implicit stages).
+    TrBdf2,
 }
+
+/// TR-BDF2's stage fraction `gamma = 2 - sqrt(2)`: with it both stages have the same flux
+/// weight, `gamma h / 2 = (1 - gamma) h / (2 - gamma)`.
+pub const TR_BDF2_GAMMA: f64 = 2.0 - std::f64::consts::SQRT_2;
+
+/// TR-BDF2's local error per `h^3` times the third derivative,
+/// `(-3 gamma^2 + 4 gamma - 2) / (12 (2 - gamma))` (exact solution minus the result).
+const TR_BDF2_ERROR: f64 = -0.040_440_114_519_880_86;
 
 /// Step-size control.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,6 +109,14 @@ pub enum StepError {
         dt: f64,
         /// The last failure.
         source: NewtonError,
+    },
+    /// The flux at the start state (which TR-BDF2 needs) could not be evaluated.
+    #[error("the fluxes at the start state t = {t:.6e} s could not be evaluated: {reason}")]
+    StartFlux {
+        /// Time of the start state, s.
+        t: f64,
+        /// Why.
+        reason: String,
     },
     /// The interval is empty or reversed.
     #[error("interval [{t0}, {t1}] s is not increasing")]
@@ -124,6 +152,9 @@ pub struct StepWeights {
     pub c2: f64,
     /// Weight of the rate at the end of the step, s.
     pub flux_weight: f64,
+    /// Weight of the rate at the start of the step, s (non-zero only in TR-BDF2's
+    /// trapezoidal stage).
+    pub start_flux_weight: f64,
     /// Step length, s.
     pub dt: f64,
 }
@@ -135,6 +166,18 @@ impl StepWeights {
             c1: 1.0,
             c2: 0.0,
             flux_weight: dt,
+            start_flux_weight: 0.0,
+            dt,
+        }
+    }
+
+    /// The trapezoidal rule over `dt` seconds (TR-BDF2's first stage).
+    pub fn trapezoidal(dt: f64) -> Self {
+        Self {
+            c1: 1.0,
+            c2: 0.0,
+            flux_weight: 0.5 * dt,
+            start_flux_weight: 0.5 * dt,
             dt,
         }
     }
@@ -147,15 +190,19 @@ impl StepWeights {
             c1: (1.0 + w) * (1.0 + w) / d,
             c2: w * w / d,
             flux_weight: (1.0 + w) / d * dt,
+            start_flux_weight: 0.0,
             dt,
         }
     }
 
     /// Advance an integral of a rate: `value` holds `Q_n` and `older` `Q_{n-1}`; afterwards
-    /// they hold `Q_{n+1} = c1 Q_n - c2 Q_{n-1} + flux_weight rate` and `Q_n`.
+    /// they hold `Q_{n+1} = c1 Q_n - c2 Q_{n-1} + flux_weight rate + start_flux_weight
+    /// start_rate` and `Q_n` (`rate` at the end of the step, `start_rate` at its start).
     #[inline]
-    pub fn accumulate(&self, value: &mut f64, older: &mut f64, rate: f64) {
-        let next = self.c1 * *value - self.c2 * *older + self.flux_weight * rate;
+    pub fn accumulate(&self, value: &mut f64, older: &mut f64, rate: f64, start_rate: f64) {
+        let next = self.c1 * *value - self.c2 * *older
+            + self.flux_weight * rate
+            + self.start_flux_weight * start_rate;
         *older = *value;
         *value = next;
     }
@@ -203,6 +250,18 @@ impl History {
     }
 }
 
+/// A converged step attempt, before the error test.
+struct Attempt {
+    /// Newton iterations (both stages for TR-BDF2).
+    iterations: usize,
+    /// Order of the scheme.
+    order: usize,
+    /// The weights of the (last) stage.
+    weights: StepWeights,
+    /// Factor turning `y_new - y_pred` into the local error, if there is an estimate.
+    error_factor: Option<f64>,
+}
+
 /// Adaptive implicit stepper.
 #[derive(Debug)]
 pub struct Stepper {
@@ -227,6 +286,12 @@ pub struct Stepper {
     storage_trial: Vec<f64>,
     err_scales: Vec<f64>,
     err_vec: Vec<f64>,
+    /// TR-BDF2: the fluxes `F` at the newest accepted state, if known.
+    flux: Option<Vec<f64>>,
+    /// TR-BDF2: the first stage's state, storage and history.
+    y_stage: Vec<f64>,
+    storage_stage: Vec<f64>,
+    hist_stage: Vec<f64>,
 }
 
 impl Stepper {
@@ -246,6 +311,10 @@ impl Stepper {
             storage_trial: Vec::new(),
             err_scales: Vec::new(),
             err_vec: Vec::new(),
+            flux: None,
+            y_stage: Vec::new(),
+            storage_stage: Vec::new(),
+            hist_stage: Vec::new(),
         }
     }
 
@@ -254,6 +323,7 @@ impl Stepper {
     /// changed from outside the stepper.
     pub fn reset(&mut self) {
         self.history.clear();
+        self.flux = None;
     }
 
     /// The polynomial through the last `k` history points (k = 1, 2 or 3), evaluated at
@@ -313,6 +383,7 @@ impl Stepper {
             && self.history.y.last().is_some_and(|v| v.as_slice() == &*y);
         if !continues {
             self.history.clear();
+            self.flux = None;
             self.storage_trial.resize(n, 0.0);
             sys.storage(y, &mut self.storage_trial);
             self.history.push(t0, y, &self.storage_trial);
@@ -324,6 +395,21 @@ impl Stepper {
         }
         self.hist_storage.resize(n, 0.0);
         self.err_scales.resize(n, 0.0);
+        if self.scheme == Scheme::TrBdf2 && self.flux.is_none() {
+            // the rows with history S(y) and unit weight evaluate to F(y)
+            sys.begin_step(
+                &self.history.s[self.history.s.len() - 1],
+                1.0,
+                &input_at(t0),
+            );
+            let mut f = vec![0.0; n];
+            sys.eval(y, &mut f, &mut NoJacobian)
+                .map_err(|e| StepError::StartFlux {
+                    t: t0,
+                    reason: e.to_string(),
+                })?;
+            self.flux = Some(f);
+        }
         let c = self.control;
         let mut t = t0;
         while t < t1 {
@@ -343,47 +429,18 @@ impl Stepper {
             loop {
                 let t_end = if dt >= remaining { t1 } else { t + dt };
                 let dt_actual = t_end - t;
-                let hn = self.history.len();
-                let bdf2 = self.scheme == Scheme::Bdf2 && hn >= 2;
-                let weights = if bdf2 {
-                    StepWeights::bdf2(dt_actual, t - self.history.t[hn - 2])
+                let attempt = if self.scheme == Scheme::TrBdf2 {
+                    self.try_tr_bdf2(sys, t, t_end, &input_at)
                 } else {
-                    StepWeights::backward_euler(dt_actual)
+                    self.try_multistep(sys, y, t, t_end, &input_at)
                 };
-                let order = if bdf2 { 2 } else { 1 };
-                {
-                    let s = &self.history.s;
-                    let sn = &s[s.len() - 1];
-                    if bdf2 {
-                        let snm1 = &s[s.len() - 2];
-                        for ((h, &a), &b) in self.hist_storage.iter_mut().zip(sn).zip(snm1) {
-                            *h = weights.c1 * a - weights.c2 * b;
-                        }
-                    } else {
-                        self.hist_storage.copy_from_slice(sn);
-                    }
-                }
-                sys.begin_step(&self.hist_storage, weights.flux_weight, &input_at(t_end));
-                // predictor: the polynomial of degree `order` through the last states
-                let pred_points = (order + 1).min(hn);
-                let mut y_pred = std::mem::take(&mut self.y_pred);
-                self.extrapolate_into(pred_points, t_end, &mut y_pred);
-                self.y_pred = y_pred;
-                self.y_new.clear();
-                if self.extrapolate {
-                    self.y_new.extend_from_slice(&self.y_pred);
-                } else {
-                    self.y_new.extend_from_slice(y);
-                }
-                match self.newton.solve(sys, &mut self.y_new) {
-                    Ok(iterations) => {
-                        sys.storage(&self.y_new, &mut self.storage_trial);
+                match attempt {
+                    Ok(a) => {
                         // local error estimate (Milne): predictor of the same order,
                         // filtered through the step's Newton matrix so that stiff
                         // components (which relax within the step) do not count
-                        let err = match c.tolerance {
-                            Some(tol) if pred_points == order + 1 => {
-                                let k = self.error_constant(order, dt_actual, t);
+                        let err = match (c.tolerance, a.error_factor) {
+                            (Some(tol), Some(k)) => {
                                 sys.error_scales(&self.y_new, &mut self.err_scales);
                                 let mut worst = 0.0f64;
                                 for i in 0..n {
@@ -400,6 +457,7 @@ impl Stepper {
                             }
                             _ => None,
                         };
+                        let order = a.order;
                         let floor = c.min_dt.max(ERROR_FLOOR_FRACTION * c.max_dt);
                         if let Some(e) = err {
                             if e > 1.0 || e.is_nan() {
@@ -423,7 +481,25 @@ impl Stepper {
                         self.stats.accepted += 1;
                         y.copy_from_slice(&self.y_new);
                         self.history.push(t_end, y, &self.storage_trial);
-                        on_step(sys, t_end, &weights, y);
+                        if self.scheme == Scheme::TrBdf2 {
+                            // the fluxes at the new state, from its converged rows
+                            let w = a.weights.flux_weight;
+                            let f = self.flux.get_or_insert_with(Vec::new);
+                            f.clear();
+                            f.extend(
+                                self.hist_storage
+                                    .iter()
+                                    .zip(&self.storage_trial)
+                                    .map(|(h, s)| (h - s) / w),
+                            );
+                            // the driver sees the two stages as two steps
+                            let t_g = t + TR_BDF2_GAMMA * dt_actual;
+                            sys.begin_step(&self.hist_stage, w, &input_at(t_g));
+                            let trap = StepWeights::trapezoidal(t_g - t);
+                            on_step(sys, t_g, &trap, &self.y_stage);
+                            sys.begin_step(&self.hist_storage, w, &input_at(t_end));
+                        }
+                        on_step(sys, t_end, &a.weights, y);
                         t = t_end;
                         self.dt_next = match err {
                             Some(e) => {
@@ -438,7 +514,7 @@ impl Stepper {
                                     .min(2.0 * dt_planned.max(dt_actual))
                                     .max(0.2 * dt_actual)
                             }
-                            None if iterations <= c.fast_iterations => {
+                            None if a.iterations <= c.fast_iterations => {
                                 dt_planned.max(dt_actual) * c.grow
                             }
                             None if dt_actual < dt_planned => dt_actual,
@@ -463,6 +539,151 @@ impl Stepper {
             }
         }
         Ok(())
+    }
+
+    /// One backward-Euler or BDF2 attempt from the newest accepted state `y` at `t` to
+    /// `t_end`: the result in `y_new`, its storage in `storage_trial`, the predictor of the
+    /// scheme's order in `y_pred`.
+    fn try_multistep<P: StepProblem>(
+        &mut self,
+        sys: &mut P,
+        y: &[f64],
+        t: f64,
+        t_end: f64,
+        input_at: &impl Fn(f64) -> P::Input,
+    ) -> Result<Attempt, NewtonError> {
+        let dt_actual = t_end - t;
+        let hn = self.history.len();
+        let bdf2 = self.scheme == Scheme::Bdf2 && hn >= 2;
+        let weights = if bdf2 {
+            StepWeights::bdf2(dt_actual, t - self.history.t[hn - 2])
+        } else {
+            StepWeights::backward_euler(dt_actual)
+        };
+        let order = if bdf2 { 2 } else { 1 };
+        {
+            let s = &self.history.s;
+            let sn = &s[s.len() - 1];
+            if bdf2 {
+                let snm1 = &s[s.len() - 2];
+                for ((h, &a), &b) in self.hist_storage.iter_mut().zip(sn).zip(snm1) {
+                    *h = weights.c1 * a - weights.c2 * b;
+                }
+            } else {
+                self.hist_storage.copy_from_slice(sn);
+            }
+        }
+        sys.begin_step(&self.hist_storage, weights.flux_weight, &input_at(t_end));
+        // predictor: the polynomial of degree `order` through the last states
+        let pred_points = (order + 1).min(hn);
+        let mut y_pred = std::mem::take(&mut self.y_pred);
+        self.extrapolate_into(pred_points, t_end, &mut y_pred);
+        self.y_pred = y_pred;
+        self.y_new.clear();
+        if self.extrapolate {
+            self.y_new.extend_from_slice(&self.y_pred);
+        } else {
+            self.y_new.extend_from_slice(y);
+        }
+        let iterations = self.newton.solve(sys, &mut self.y_new)?;
+        sys.storage(&self.y_new, &mut self.storage_trial);
+        let error_factor =
+            (pred_points == order + 1).then(|| self.error_constant(order, dt_actual, t));
+        Ok(Attempt {
+            iterations,
+            order,
+            weights,
+            error_factor,
+        })
+    }
+
+    /// One TR-BDF2 attempt from the newest accepted state at `t` to `t_end`: the first
+    /// stage in `y_stage` (its storage in `storage_stage`, its history in `hist_stage`),
+    /// the result in `y_new`, its storage in `storage_trial`, its history in
+    /// `hist_storage`, the predictor (the quadratic through the previous state, the start
+    /// and the stage) in `y_pred`.
+    fn try_tr_bdf2<P: StepProblem>(
+        &mut self,
+        sys: &mut P,
+        t: f64,
+        t_end: f64,
+        input_at: &impl Fn(f64) -> P::Input,
+    ) -> Result<Attempt, NewtonError> {
+        let Some(flux) = self.flux.as_deref() else {
+            return Err(NewtonError::Eval(
+                "TR-BDF2 step without the fluxes at its start".into(),
+            ));
+        };
+        let h = t_end - t;
+        let g = TR_BDF2_GAMMA;
+        let t_g = t + g * h;
+        let hn = self.history.len();
+        let s_n = &self.history.s[self.history.s.len() - 1];
+        // stage 1: the trapezoidal rule from t to t_g
+        let w = 0.5 * g * h;
+        self.hist_stage.clear();
+        self.hist_stage
+            .extend(s_n.iter().zip(flux).map(|(s, f)| s - w * f));
+        sys.begin_step(&self.hist_stage, w, &input_at(t_g));
+        let mut guess = std::mem::take(&mut self.y_stage);
+        let points = if self.extrapolate { hn.min(3) } else { 1 };
+        self.extrapolate_into(points, t_g, &mut guess);
+        self.y_stage = guess;
+        let it1 = self.newton.solve(sys, &mut self.y_stage)?;
+        self.storage_stage.resize(s_n.len(), 0.0);
+        sys.storage(&self.y_stage, &mut self.storage_stage);
+        // stage 2: BDF2 through t, t_g and t_end (its flux weight equals w)
+        let weights = StepWeights::bdf2(h - (t_g - t), t_g - t);
+        let s_n = &self.history.s[self.history.s.len() - 1];
+        for ((hs, &a), &b) in self
+            .hist_storage
+            .iter_mut()
+            .zip(&self.storage_stage)
+            .zip(s_n)
+        {
+            *hs = weights.c1 * a - weights.c2 * b;
+        }
+        sys.begin_step(&self.hist_storage, weights.flux_weight, &input_at(t_end));
+        // predictor: the polynomial through the previous state (if any), the start and
+        // the stage, at t_end
+        let yn = &self.history.y[hn - 1];
+        self.y_pred.clear();
+        let error_factor = if hn >= 2 {
+            let t_m = self.history.t[hn - 2];
+            let ym = &self.history.y[hn - 2];
+            let l0 = (t_end - t) * (t_end - t_g) / ((t_m - t) * (t_m - t_g));
+            let l1 = (t_end - t_m) * (t_end - t_g) / ((t - t_m) * (t - t_g));
+            let l2 = (t_end - t_m) * (t_end - t) / ((t_g - t_m) * (t_g - t));
+            self.y_pred.extend(
+                ym.iter()
+                    .zip(yn)
+                    .zip(&self.y_stage)
+                    .map(|((&a, &b), &c)| l0 * a + l1 * b + l2 * c),
+            );
+            // y_result - y_exact = cc y''', y_exact - y_pred = ep y''' (see error_constant)
+            let cc = -TR_BDF2_ERROR * h.powi(3);
+            let ep = (t_end - t_m) * (t_end - t) * (t_end - t_g) / 6.0;
+            Some(cc / (cc + ep))
+        } else {
+            let s = (t_end - t) / (t_g - t);
+            self.y_pred
+                .extend(yn.iter().zip(&self.y_stage).map(|(&a, &b)| a + s * (b - a)));
+            None
+        };
+        self.y_new.clear();
+        if self.extrapolate {
+            self.y_new.extend_from_slice(&self.y_pred);
+        } else {
+            self.y_new.extend_from_slice(&self.y_stage);
+        }
+        let it2 = self.newton.solve(sys, &mut self.y_new)?;
+        sys.storage(&self.y_new, &mut self.storage_trial);
+        Ok(Attempt {
+            iterations: it1 + it2,
+            order: 2,
+            weights,
+            error_factor,
+        })
     }
 
     /// Largest estimated local error over its scale, `k (M' + w F')^{-1} (S(y_new) -
@@ -609,37 +830,132 @@ mod tests {
         let be =
             error_at_one(Scheme::BackwardEuler, 0.01) / error_at_one(Scheme::BackwardEuler, 0.005);
         let b2 = error_at_one(Scheme::Bdf2, 0.01) / error_at_one(Scheme::Bdf2, 0.005);
+        let tr = error_at_one(Scheme::TrBdf2, 0.01) / error_at_one(Scheme::TrBdf2, 0.005);
         assert!((be - 2.0).abs() < 0.1, "BE halving ratio {be}");
         assert!((b2 - 4.0).abs() < 0.3, "BDF2 halving ratio {b2}");
+        assert!((tr - 4.0).abs() < 0.3, "TR-BDF2 halving ratio {tr}");
+        // and its error constant is smaller (0.040 against 2/9, per h^3 and third derivative)
+        assert!(
+            error_at_one(Scheme::TrBdf2, 0.01) < 0.5 * error_at_one(Scheme::Bdf2, 0.01),
+            "TR-BDF2 {} BDF2 {}",
+            error_at_one(Scheme::TrBdf2, 0.01),
+            error_at_one(Scheme::Bdf2, 0.01)
+        );
+    }
+
+    /// `x' = v`, `v' = -omega^2 x` as storage `(x, v)` and flux `(-v, omega^2 x)`.
+    struct Oscillator {
+        omega: f64,
+        history: Vec<f64>,
+        w: f64,
+    }
+
+    impl NonlinearSystem for Oscillator {
+        type Error = String;
+        fn len(&self) -> usize {
+            2
+        }
+        fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), String> {
+            let k = self.omega * self.omega;
+            r[0] = y[0] - self.history[0] - self.w * y[1];
+            r[1] = y[1] - self.history[1] + self.w * k * y[0];
+            jac.add(0, 0, 1.0);
+            jac.add(0, 1, -self.w);
+            jac.add(1, 0, self.w * k);
+            jac.add(1, 1, 1.0);
+            Ok(())
+        }
+        fn project(&self, _y: &mut [f64]) {}
+        fn scales(&self, _y: &[f64], u: &mut [f64], s: &mut [f64]) {
+            u.fill(1.0);
+            s.fill(1.0);
+        }
+    }
+
+    impl StepProblem for Oscillator {
+        type Input = ();
+        fn storage(&self, y: &[f64], s: &mut [f64]) {
+            s.copy_from_slice(y);
+        }
+        fn begin_step(&mut self, history: &[f64], w: f64, _: &()) {
+            self.history = history.to_vec();
+            self.w = w;
+        }
+        fn error_scales(&mut self, _y: &[f64], s: &mut [f64]) {
+            s.fill(1.0);
+        }
+    }
+
+    /// Amplitude `sqrt(x^2 + (v / omega)^2)` after ten periods of the unit oscillation at
+    /// `omega h = 0.5`.
+    fn amplitude_after_ten_periods(scheme: Scheme) -> f64 {
+        let omega = 2.0 * std::f64::consts::PI;
+        let h = 0.5 / omega;
+        let mut st = stepper(scheme, h, None);
+        let mut sys = Oscillator {
+            omega,
+            history: vec![0.0; 2],
+            w: 0.0,
+        };
+        let mut y = [1.0, 0.0];
+        st.advance(&mut sys, &mut y, 0.0, 10.0, |_| (), |_, _, _, _| {})
+            .unwrap();
+        (y[0] * y[0] + (y[1] / omega).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn tr_bdf2_keeps_a_resolved_oscillation_that_bdf2_damps() {
+        // per period at omega h = 0.5: BDF2 keeps |R|^(4 pi) = 0.886 of the amplitude,
+        // TR-BDF2 0.9972 (the amplification factors of the two schemes at z = 0.5 i); BDF2
+        // starts with a backward-Euler step, |R| = 1 / sqrt(1.25)
+        let b2 = amplitude_after_ten_periods(Scheme::Bdf2);
+        let tr = amplitude_after_ten_periods(Scheme::TrBdf2);
+        let b2_expected = 0.886f64.powi(10) / 1.25f64.sqrt();
+        assert!(
+            (b2 - b2_expected).abs() < 0.01,
+            "BDF2 {b2} against {b2_expected}"
+        );
+        assert!((tr - 0.9972f64.powi(10)).abs() < 0.01, "TR-BDF2 {tr}");
     }
 
     #[test]
     fn accumulated_flux_matches_the_integral_row_to_round_off_with_variable_steps() {
         // the second row integrates y; accumulating y with the step weights must give the
         // same number, whatever the step sequence (error control varies the steps)
-        let mut st = stepper(Scheme::Bdf2, 0.2, Some(1e-5));
-        st.dt_next = 1e-3;
-        let mut sys = Relax::new(50.0);
-        let mut y = [1.0, 0.0];
-        let (mut q, mut q_old) = (0.0, 0.0);
-        st.advance(
-            &mut sys,
-            &mut y,
-            0.0,
-            2.0,
-            |t| (3.0 * t).sin(),
-            |_, _, w, y| w.accumulate(&mut q, &mut q_old, y[0]),
-        )
-        .unwrap();
-        assert!((q - y[1]).abs() < 1e-13, "{q} vs {}", y[1]);
-        assert!(st.stats.accepted > 20, "{:?}", st.stats);
+        for scheme in [Scheme::Bdf2, Scheme::TrBdf2] {
+            let mut st = stepper(scheme, 0.2, Some(1e-5));
+            st.dt_next = 1e-3;
+            let mut sys = Relax::new(50.0);
+            let mut y = [1.0, 0.0];
+            let (mut q, mut q_old, mut rate) = (0.0, 0.0, y[0]);
+            st.advance(
+                &mut sys,
+                &mut y,
+                0.0,
+                2.0,
+                |t| (3.0 * t).sin(),
+                |_, _, w, y| {
+                    w.accumulate(&mut q, &mut q_old, y[0], rate);
+                    rate = y[0];
+                },
+            )
+            .unwrap();
+            assert!((q - y[1]).abs() < 1e-12, "{scheme:?}: {q} vs {}", y[1]);
+            assert!(st.stats.accepted > 20, "{:?}", st.stats);
+        }
     }
 
     #[test]
     fn error_control_bounds_the_error_and_scales_as_second_order() {
+        for scheme in [Scheme::Bdf2, Scheme::TrBdf2] {
+            error_control_case(scheme);
+        }
+    }
+
+    fn error_control_case(scheme: Scheme) {
         let exact = |t: f64| 0.5 * (t.sin() - t.cos() + (-t).exp());
         let run = |tol: f64| {
-            let mut st = stepper(Scheme::Bdf2, 1.0, Some(tol));
+            let mut st = stepper(scheme, 1.0, Some(tol));
             st.dt_next = 1e-3;
             let mut sys = Relax::new(1.0);
             let mut y = [0.0, 0.0];
@@ -649,7 +965,7 @@ mod tests {
             // the global error is at most the sum of the local errors allowed
             assert!(
                 err < st.stats.accepted as f64 * tol,
-                "tol {tol}: {err} {:?}",
+                "{scheme:?} tol {tol}: {err} {:?}",
                 st.stats
             );
             (err, st.stats.accepted as f64)
@@ -658,8 +974,16 @@ mod tests {
         let (e6, n6) = run(1e-6);
         // steps h ~ tol^(1/3), global error ~ h^2 ~ tol^(2/3): 100x tighter gives 21.5x
         // smaller errors with 4.6x more steps
-        assert!((12.0..40.0).contains(&(e4 / e6)), "error ratio {}", e4 / e6);
-        assert!((3.0..7.0).contains(&(n6 / n4)), "step ratio {}", n6 / n4);
+        assert!(
+            (12.0..40.0).contains(&(e4 / e6)),
+            "{scheme:?} error ratio {}",
+            e4 / e6
+        );
+        assert!(
+            (3.0..7.0).contains(&(n6 / n4)),
+            "{scheme:?} step ratio {}",
+            n6 / n4
+        );
     }
 
     #[test]

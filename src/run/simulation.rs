@@ -86,41 +86,55 @@ impl Totals {
     /// Advance every integral by one step with the stepper's weights: `self` holds the
     /// values at the start of the step and `older` those one step earlier; afterwards
     /// they hold the values at the end of the step and at its start. The same recurrence
-    /// as the model's storage rows, so the balances close to round-off.
-    fn step(&mut self, older: &mut Totals, w: &StepWeights, obs: &Observation) {
-        for ((acc, old), r) in self
+    /// as the model's storage rows, so the balances close to round-off. `obs` is the
+    /// observation at the end of the step, `start` the one at its start (used only by a
+    /// step with a start weight, TR-BDF2's trapezoidal stage).
+    fn step(
+        &mut self,
+        older: &mut Totals,
+        w: &StepWeights,
+        obs: &Observation,
+        start: &Observation,
+    ) {
+        for (((acc, old), r), r0) in self
             .reservoir_oil_kg
             .iter_mut()
             .zip(older.reservoir_oil_kg.iter_mut())
             .zip(&obs.rings)
+            .zip(&start.rings)
         {
-            for ((a, o), &f) in acc
+            for (((a, o), &f), &f0) in acc
                 .iter_mut()
                 .zip(old.iter_mut())
                 .zip(&r.reservoir_oil_flow_kg_per_s)
+                .zip(&r0.reservoir_oil_flow_kg_per_s)
             {
-                w.accumulate(a, o, f);
+                w.accumulate(a, o, f, f0);
             }
         }
         w.accumulate(
             &mut self.blowby_kg,
             &mut older.blowby_kg,
             obs.blowby_kg_per_s,
+            start.blowby_kg_per_s,
         );
         w.accumulate(
             &mut self.reverse_flow_kg,
             &mut older.reverse_flow_kg,
             (-obs.cylinder_outflow_kg_per_s).max(0.0),
+            (-start.cylinder_outflow_kg_per_s).max(0.0),
         );
         w.accumulate(
             &mut self.cylinder_outflow_kg,
             &mut older.cylinder_outflow_kg,
             obs.cylinder_outflow_kg_per_s,
+            start.cylinder_outflow_kg_per_s,
         );
         w.accumulate(
             &mut self.oil_boundary_inflow_kg,
             &mut older.oil_boundary_inflow_kg,
             obs.oil_boundary_inflow_kg_per_s,
+            start.oil_boundary_inflow_kg_per_s,
         );
     }
 
@@ -193,6 +207,9 @@ pub struct Simulation {
     /// Oil inventory at the first sample, kg.
     pub initial_oil_kg: f64,
     last: Option<InputSample>,
+    /// The observation at `state` and the last sample's boundary values (the start rates
+    /// of the next step).
+    last_observation: Option<Observation>,
     solver: SolverParams,
 }
 
@@ -218,6 +235,7 @@ impl Simulation {
         stepper.scheme = match solver.time_scheme {
             TimeScheme::Bdf2 => Scheme::Bdf2,
             TimeScheme::BackwardEuler => Scheme::BackwardEuler,
+            TimeScheme::TrBdf2 => Scheme::TrBdf2,
         };
         Self {
             pack,
@@ -231,6 +249,7 @@ impl Simulation {
             initial_gas_kg: 0.0,
             initial_oil_kg: 0.0,
             last: None,
+            last_observation: None,
             solver: solver.clone(),
         }
     }
@@ -271,8 +290,10 @@ impl Simulation {
         self.last = Some(sample);
         self.stepper.reset();
         let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, sample.boundary());
+        let observation = sys.observe(&self.state);
+        self.last_observation = Some(observation.clone());
         Ok(Advance {
-            observation: sys.observe(&self.state),
+            observation,
             steps: 0,
         })
     }
@@ -296,6 +317,7 @@ impl Simulation {
             self.initial_oil_kg = obs.oil_inventory_kg;
             self.cycle_index = Self::cycle_of(sample.crank_angle_rad);
             self.last = Some(sample);
+            self.last_observation = Some(obs.clone());
             return Ok(Advance {
                 observation: obs,
                 steps: 0,
@@ -325,7 +347,11 @@ impl Simulation {
         let before = self.stepper.stats.accepted;
         let mut sys = StepSystem::new(&self.pack, &self.state, 1.0, prev.boundary());
         let mut state = self.state.clone();
-        let mut last_obs = None;
+        if self.last_observation.is_none() {
+            self.last_observation = Some(sys.observe(&self.state));
+        }
+        let start = self.last_observation.as_ref();
+        let mut last_obs: Option<Observation> = None;
         let totals = &mut self.totals;
         let older = &mut self.totals_older;
         let result = self.stepper.advance(
@@ -336,7 +362,9 @@ impl Simulation {
             |t| prev.lerp(&sample, t),
             |sys, _t, w, y| {
                 let obs = sys.observe(y);
-                totals.step(older, w, &obs);
+                if let Some(s) = last_obs.as_ref().or(start) {
+                    totals.step(older, w, &obs, s);
+                }
                 last_obs = Some(obs);
             },
         );
@@ -359,6 +387,7 @@ impl Simulation {
             Some(o) => o,
             None => sys.observe(&self.state),
         };
+        self.last_observation = Some(observation.clone());
         Ok(Advance {
             observation,
             steps: self.stepper.stats.accepted - before,
