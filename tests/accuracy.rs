@@ -3,13 +3,12 @@
 //! `ringpack::run::accuracy::reference_solver` (BDF2, local error 1e-7, steps <= 0.05 deg)
 //! on ring lift, twist, region pressures, blowby and reservoir oil.
 //!
-//! What is shown here: the default (BDF2 with error control) is far closer to the
-//! reference than backward Euler at the input interval (the scheme before issue 5), a
-//! tighter tolerance brings every measure closer, and blowby is within the 1 % criterion.
-//! What is NOT met yet (ignored test below): the full criteria (lift 0.5 µm, twist 1 %,
-//! pressures 1 %, oil 1 %); the lift error is set by fast ring transitions (at 10 cells the
-//! oil control ring's bounce after firing TDC, at 40 cells a top-ring transition), see
-//! BENCHMARKS.md "Accuracy".
+//! What is shown here: BDF2 with error control is far closer to the reference than
+//! backward Euler at the input interval (the scheme before issue 5), a tighter tolerance
+//! brings every measure closer, TR-BDF2 is closer than BDF2 at the same tolerance, and the
+//! default (TR-BDF2 at a local error of 3e-6) meets the full criteria (lift 0.5 µm, twist
+//! 1 % of its range, pressures 1 % of their peak, blowby and oil 1 %). The hardest event is
+//! the oil control ring's bounce after firing TDC; see BENCHMARKS.md "Accuracy".
 
 use std::path::Path;
 
@@ -40,19 +39,22 @@ fn error_control_converges_towards_the_reference() {
     let (cfg, cycle) = baseline();
     let interval = cfg.output.input_interval_deg;
     let reference = run(&cfg, &cycle, &reference_solver(&cfg.solver), interval);
-    let with_tol = |tol: f64| SolverParams {
+    let with = |time_scheme: TimeScheme, tol: f64| SolverParams {
+        time_scheme,
         local_error_tolerance: tol,
         ..cfg.solver.clone()
     };
-    let euler = SolverParams {
-        time_scheme: TimeScheme::BackwardEuler,
-        local_error_tolerance: 0.0,
-        ..cfg.solver.clone()
-    };
     let cases = [
-        ("backward Euler at the input interval", euler),
-        ("BDF2, the default", cfg.solver.clone()),
-        ("BDF2, tolerance 1e-4", with_tol(1e-4)),
+        (
+            "backward Euler at the input interval",
+            with(TimeScheme::BackwardEuler, 0.0),
+        ),
+        (
+            "BDF2, tolerance 1e-3 (the default before TR-BDF2)",
+            with(TimeScheme::Bdf2, 1e-3),
+        ),
+        ("BDF2, tolerance 1e-4", with(TimeScheme::Bdf2, 1e-4)),
+        ("TR-BDF2, tolerance 1e-4", with(TimeScheme::TrBdf2, 1e-4)),
     ];
     let mut acc = Vec::new();
     for (name, solver) in &cases {
@@ -66,45 +68,64 @@ fn error_control_converges_towards_the_reference() {
         );
         acc.push(a);
     }
-    assert!(
-        cfg.solver.local_error_tolerance > 1e-4,
-        "default looser than 1e-4"
-    );
-    let (be, default, tight) = (acc[0], acc[1], acc[2]);
+    let (be, bdf2, bdf2_tight, tr_bdf2) = (acc[0], acc[1], acc[2], acc[3]);
     // BDF2 with error control beats backward Euler on every measure
     for (what, d, b) in [
-        ("lift", default.lift_m, be.lift_m),
-        ("pressure", default.pressure_of_peak, be.pressure_of_peak),
-        ("blowby", default.blowby, be.blowby),
-        ("oil", default.oil, be.oil),
+        ("lift", bdf2.lift_m, be.lift_m),
+        ("pressure", bdf2.pressure_of_peak, be.pressure_of_peak),
+        ("blowby", bdf2.blowby, be.blowby),
+        ("oil", bdf2.oil, be.oil),
     ] {
         assert!(
             d < 0.5 * b,
-            "{what}: default {d:.3e} vs backward Euler {b:.3e}"
+            "{what}: BDF2 1e-3 {d:.3e} vs backward Euler {b:.3e}"
         );
     }
     // a tighter tolerance is closer to the reference
     for (what, t, d) in [
-        ("lift", tight.lift_m, default.lift_m),
-        ("pressure", tight.pressure_of_peak, default.pressure_of_peak),
-        ("oil", tight.oil, default.oil),
+        ("lift", bdf2_tight.lift_m, bdf2.lift_m),
+        (
+            "pressure",
+            bdf2_tight.pressure_of_peak,
+            bdf2.pressure_of_peak,
+        ),
+        ("oil", bdf2_tight.oil, bdf2.oil),
     ] {
-        assert!(t < d, "{what}: tolerance 1e-4 {t:.3e} vs default {d:.3e}");
+        assert!(t < d, "{what}: BDF2 1e-4 {t:.3e} vs 1e-3 {d:.3e}");
     }
-    assert!(default.blowby <= Limits::ISSUE_5.blowby, "{default:?}");
+    // at the same tolerance TR-BDF2 is closer than BDF2, twist included (it damps the
+    // rings' twist oscillations far less)
+    for (what, t, b) in [
+        ("lift", tr_bdf2.lift_m, bdf2_tight.lift_m),
+        ("twist", tr_bdf2.twist_of_range, bdf2_tight.twist_of_range),
+        (
+            "pressure",
+            tr_bdf2.pressure_of_peak,
+            bdf2_tight.pressure_of_peak,
+        ),
+        ("oil", tr_bdf2.oil, bdf2_tight.oil),
+    ] {
+        assert!(t < b, "{what}: TR-BDF2 1e-4 {t:.3e} vs BDF2 1e-4 {b:.3e}");
+    }
+    assert!(bdf2.blowby <= Limits::ISSUE_5.blowby, "{bdf2:?}");
 }
 
-/// The full criteria of issue 5 for the default settings: not met yet (the oil control
-/// ring's bounce after firing TDC needs a finer step than the default tolerance gives).
-/// Run with `cargo test --release --test accuracy -- --ignored`.
+/// The full criteria of issue 5 for the default settings (TR-BDF2, local error 3e-6), on
+/// the first cycle at 8 cells. At 40 cells the same settings meet them on the first cycle
+/// too (`ringpack bench --cells 40 --warmup 0 --accuracy`, BENCHMARKS.md).
 #[test]
-#[ignore = "not met yet: lift, twist, pressure and oil errors of the default exceed the issue-5 limits (BENCHMARKS.md, Accuracy)"]
 fn default_settings_meet_the_issue_5_criteria() {
     let (cfg, cycle) = baseline();
     let interval = cfg.output.input_interval_deg;
     let reference = run(&cfg, &cycle, &reference_solver(&cfg.solver), interval);
     let r = run(&cfg, &cycle, &cfg.solver, interval);
     let a = Accuracy::compare(&reference, &r).expect("same samples");
+    println!(
+        "default ({} steps, reference {}):\n{}",
+        r.steps,
+        reference.steps,
+        a.render(&Limits::ISSUE_5)
+    );
     assert!(
         a.within(&Limits::ISSUE_5),
         "\n{}",

@@ -64,23 +64,26 @@ fn outer_oil_in(t: &Totals) -> f64 {
 /// included) must agree.
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle() {
+    // the default scheme, TR-BDF2: its trapezoidal stage also weights the flows at the
+    // start of the stage
     conserves_over_a_cycle(None);
 }
 
-/// The same balances with TR-BDF2, whose trapezoidal stage also weights the flows at the
-/// start of the stage.
+/// The same balances with BDF2 (at its former default tolerance, 1e-3).
 #[test]
-fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_tr_bdf2() {
-    conserves_over_a_cycle(Some(TimeScheme::TrBdf2));
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_bdf2() {
+    conserves_over_a_cycle(Some((TimeScheme::Bdf2, 1e-3)));
 }
 
-/// Run the balances with the configuration's time scheme, or `scheme` instead.
-fn conserves_over_a_cycle(scheme: Option<TimeScheme>) {
+/// Run the balances with the configuration's time scheme, or `scheme` at a local-error
+/// tolerance instead.
+fn conserves_over_a_cycle(scheme: Option<(TimeScheme, f64)>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = CELLS;
-    if let Some(s) = scheme {
+    if let Some((s, tol)) = scheme {
         cfg.solver.time_scheme = s;
+        cfg.solver.local_error_tolerance = tol;
     }
     let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
     let interval = cfg.output.input_interval_deg;
