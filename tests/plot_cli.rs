@@ -27,7 +27,7 @@ fn expected(ring_names: &[String]) -> Vec<(String, &'static str)> {
     let mut v = Vec::new();
     for (i, name) in ring_names.iter().enumerate() {
         let p = format!("ring{}_{}_", i + 1, name);
-        v.push((format!("{p}lift_twist"), "lift (µm)"));
+        v.push((format!("{p}lift_twist"), "lift, clearance (µm)"));
         v.push((format!("{p}lift_twist"), "twist (mrad)"));
         v.push((format!("{p}flank_clearance_film"), "thickness (µm)"));
         v.push((format!("{p}flank_pressure"), "pressure (bar)"));

@@ -582,14 +582,16 @@ pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Fi
                 Panel {
                     y_zero: true,
                     ..crank_panel(
-                        "lift (lower-flank clearance at mid-flank)",
-                        "lift (µm)",
+                        "lift (ring mid-width above the nominal lower flank) and the \
+                         lower-flank clearance at mid-flank",
+                        "lift, clearance (µm)",
                         vec![
+                            cy.series(&col("lift_m"), 1e6, "lift", Kind::Line, 0)?,
                             Series {
-                                label: "lift".into(),
+                                label: "lower-flank clearance at mid-flank".into(),
                                 points: lower,
-                                kind: Kind::Line,
-                                color: 0,
+                                kind: Kind::Dashed,
+                                color: 3,
                             },
                             Series {
                                 label: format!(

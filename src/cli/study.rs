@@ -900,8 +900,10 @@ pub fn comparison_figures(
         columns: 1,
         panels: vec![
             crank(
-                "lift (lower-flank clearance at mid-flank)".into(),
-                "lift (µm)",
+                "lower-flank clearance at mid-flank (follows the lift; differs from it by \
+                 the flank's shape and the twist)"
+                    .into(),
+                "clearance (µm)",
                 per_case(&format!("{prefix}mid_clearance_lower_m"), 1e6)?,
             ),
             Panel {
