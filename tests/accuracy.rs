@@ -6,7 +6,7 @@
 //! What is shown here: BDF2 with error control is far closer to the reference than
 //! backward Euler at the input interval (the scheme before issue 5), a tighter tolerance
 //! brings every measure closer, TR-BDF2 is closer than BDF2 at the same tolerance, and the
-//! default (TR-BDF2 at a local error of 3e-6) meets the full criteria (lift 0.5 µm, twist
+//! default (TR-BDF2 at a local error of 1e-6) meets the full criteria (lift 0.5 µm, twist
 //! 1 % of its range, pressures 1 % of their peak, blowby and oil 1 %). The hardest event is
 //! the oil control ring's bounce after firing TDC; see BENCHMARKS.md "Accuracy".
 
@@ -110,9 +110,10 @@ fn error_control_converges_towards_the_reference() {
     assert!(bdf2.blowby <= Limits::ISSUE_5.blowby, "{bdf2:?}");
 }
 
-/// The full criteria of issue 5 for the default settings (TR-BDF2, local error 3e-6), on
-/// the first cycle at 8 cells. At 40 cells the same settings meet them on the first cycle
-/// too (`ringpack bench --cells 40 --warmup 0 --accuracy`, BENCHMARKS.md).
+/// The full criteria of issue 5 for the default settings (TR-BDF2, local error 1e-6), on
+/// the first cycle at 8 cells. At 10 and 40 cells the same settings meet them too, at 40
+/// cells on the second cycle as well (`ringpack bench --cells 40 --warmup 1 --accuracy`,
+/// BENCHMARKS.md).
 #[test]
 fn default_settings_meet_the_issue_5_criteria() {
     let (cfg, cycle) = baseline();

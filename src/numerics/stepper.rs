@@ -12,7 +12,8 @@
 //!   `beta = (1 + omega) / (1 + 2 omega)` (second order, A-stable at constant step);
 //! - TR-BDF2 (Bank et al. 1985, Hosea & Shampine 1996), two stages per step with
 //!   `gamma = 2 - sqrt(2)`: a trapezoidal stage to `t_n + gamma h` (`history = S_n - w F_n`,
-//!   `w = gamma h / 2`, so it needs the flux at the start of the step), then the BDF2
+//!   `w = gamma h / 2`, so it needs the flux at the start of the step: one residual
+//!   evaluation at every accepted state), then the BDF2
 //!   formula through `t_n`, `t_n + gamma h` and `t_n + h` (the same `w`). Second order and
 //!   L-stable like BDF2, but it damps a resolved oscillation far less: at 0.5 rad per step
 //!   a swing loses 0.3 % of its amplitude per period against BDF2's 11 %, which matters
@@ -482,16 +483,24 @@ impl Stepper {
                         y.copy_from_slice(&self.y_new);
                         self.history.push(t_end, y, &self.storage_trial);
                         if self.scheme == Scheme::TrBdf2 {
-                            // the fluxes at the new state, from its converged rows
+                            // the fluxes at the new state, evaluated (the rows with
+                            // history S(y) and unit weight), so that the next
+                            // trapezoidal stage carries no Newton residual of this one;
+                            // from the converged rows if the evaluation is refused
                             let w = a.weights.flux_weight;
-                            let f = self.flux.get_or_insert_with(Vec::new);
-                            f.clear();
-                            f.extend(
-                                self.hist_storage
-                                    .iter()
-                                    .zip(&self.storage_trial)
-                                    .map(|(h, s)| (h - s) / w),
-                            );
+                            let mut f = self.flux.take().unwrap_or_default();
+                            f.resize(n, 0.0);
+                            sys.begin_step(&self.storage_trial, 1.0, &input_at(t_end));
+                            if sys.eval(y, &mut f, &mut NoJacobian).is_err() {
+                                f.clear();
+                                f.extend(
+                                    self.hist_storage
+                                        .iter()
+                                        .zip(&self.storage_trial)
+                                        .map(|(h, s)| (h - s) / w),
+                                );
+                            }
+                            self.flux = Some(f);
                             // the driver sees the two stages as two steps
                             let t_g = t + TR_BDF2_GAMMA * dt_actual;
                             sys.begin_step(&self.hist_stage, w, &input_at(t_g));
