@@ -261,6 +261,23 @@ struct Attempt {
     weights: StepWeights,
     /// Factor turning `y_new - y_pred` into the local error, if there is an estimate.
     error_factor: Option<f64>,
+    /// TR-BDF2: the end time and the weights of the first (trapezoidal) stage, the very
+    /// weights its rows used (so that a driver's totals follow them to the bit).
+    first_stage: Option<(f64, StepWeights)>,
+}
+
+/// The fluxes `F(y)` of every row into `out`: the rows with history `S(y)` (`storage`)
+/// and unit weight.
+fn evaluate_flux<P: StepProblem>(
+    sys: &mut P,
+    y: &[f64],
+    storage: &[f64],
+    input: &P::Input,
+    out: &mut Vec<f64>,
+) -> Result<(), P::Error> {
+    out.resize(y.len(), 0.0);
+    sys.begin_step(storage, 1.0, input);
+    sys.eval(y, out, &mut NoJacobian)
 }
 
 /// Adaptive implicit stepper.
@@ -397,18 +414,12 @@ impl Stepper {
         self.hist_storage.resize(n, 0.0);
         self.err_scales.resize(n, 0.0);
         if self.scheme == Scheme::TrBdf2 && self.flux.is_none() {
-            // the rows with history S(y) and unit weight evaluate to F(y)
-            sys.begin_step(
-                &self.history.s[self.history.s.len() - 1],
-                1.0,
-                &input_at(t0),
-            );
-            let mut f = vec![0.0; n];
-            sys.eval(y, &mut f, &mut NoJacobian)
-                .map_err(|e| StepError::StartFlux {
-                    t: t0,
-                    reason: e.to_string(),
-                })?;
+            let mut f = Vec::new();
+            let s0 = &self.history.s[self.history.s.len() - 1];
+            evaluate_flux(sys, y, s0, &input_at(t0), &mut f).map_err(|e| StepError::StartFlux {
+                t: t0,
+                reason: e.to_string(),
+            })?;
             self.flux = Some(f);
         }
         let c = self.control;
@@ -482,16 +493,14 @@ impl Stepper {
                         self.stats.accepted += 1;
                         y.copy_from_slice(&self.y_new);
                         self.history.push(t_end, y, &self.storage_trial);
-                        if self.scheme == Scheme::TrBdf2 {
-                            // the fluxes at the new state, evaluated (the rows with
-                            // history S(y) and unit weight), so that the next
+                        if let Some((t_g, first)) = a.first_stage {
+                            // the fluxes at the new state, evaluated, so that the next
                             // trapezoidal stage carries no Newton residual of this one;
                             // from the converged rows if the evaluation is refused
                             let w = a.weights.flux_weight;
                             let mut f = self.flux.take().unwrap_or_default();
-                            f.resize(n, 0.0);
-                            sys.begin_step(&self.storage_trial, 1.0, &input_at(t_end));
-                            if sys.eval(y, &mut f, &mut NoJacobian).is_err() {
+                            let input = input_at(t_end);
+                            if evaluate_flux(sys, y, &self.storage_trial, &input, &mut f).is_err() {
                                 f.clear();
                                 f.extend(
                                     self.hist_storage
@@ -502,11 +511,9 @@ impl Stepper {
                             }
                             self.flux = Some(f);
                             // the driver sees the two stages as two steps
-                            let t_g = t + TR_BDF2_GAMMA * dt_actual;
-                            sys.begin_step(&self.hist_stage, w, &input_at(t_g));
-                            let trap = StepWeights::trapezoidal(t_g - t);
-                            on_step(sys, t_g, &trap, &self.y_stage);
-                            sys.begin_step(&self.hist_storage, w, &input_at(t_end));
+                            sys.begin_step(&self.hist_stage, first.flux_weight, &input_at(t_g));
+                            on_step(sys, t_g, &first, &self.y_stage);
+                            sys.begin_step(&self.hist_storage, w, &input);
                         }
                         on_step(sys, t_end, &a.weights, y);
                         t = t_end;
@@ -603,6 +610,7 @@ impl Stepper {
             order,
             weights,
             error_factor,
+            first_stage: None,
         })
     }
 
@@ -629,7 +637,8 @@ impl Stepper {
         let hn = self.history.len();
         let s_n = &self.history.s[self.history.s.len() - 1];
         // stage 1: the trapezoidal rule from t to t_g
-        let w = 0.5 * g * h;
+        let first = StepWeights::trapezoidal(t_g - t);
+        let w = first.flux_weight;
         self.hist_stage.clear();
         self.hist_stage
             .extend(s_n.iter().zip(flux).map(|(s, f)| s - w * f));
@@ -692,6 +701,7 @@ impl Stepper {
             order: 2,
             weights,
             error_factor,
+            first_stage: Some((t_g, first)),
         })
     }
 
