@@ -139,8 +139,8 @@ fn a_released_ring_swings_at_the_natural_frequency_of_its_section() {
             rel.abs() < 0.01,
             "ring {i}: period {measured} s against sqrt(I/T) 2 pi = {closed} s"
         );
-        // a dry groove barely damps the swing (measured 1.4e-4 to 1.4e-3; the scheme's own
-        // damping at these steps is about 1e-5)
+        // a dry groove barely damps the swing (measured 1.4e-4 to 1.4e-3, the same to two
+        // digits with BDF2 and with TR-BDF2: the flank gas's damping, not the scheme's)
         assert!(zeta > 0.0 && zeta < 0.01, "ring {i}: damping ratio {zeta}");
     }
 }
