@@ -82,32 +82,35 @@ fn error_control_converges_towards_the_reference() {
         );
     }
     // a tighter tolerance is closer to the reference
-    for (what, t, d) in [
-        ("lift", bdf2_tight.lift_m, bdf2.lift_m),
-        (
-            "pressure",
-            bdf2_tight.pressure_of_peak,
-            bdf2.pressure_of_peak,
-        ),
-        ("oil", bdf2_tight.oil, bdf2.oil),
-    ] {
-        assert!(t < d, "{what}: BDF2 1e-4 {t:.3e} vs 1e-3 {d:.3e}");
-    }
+    closer(
+        ("BDF2 1e-4", &bdf2_tight),
+        ("BDF2 1e-3", &bdf2),
+        &["lift", "pressure", "oil"],
+    );
     // at the same tolerance TR-BDF2 is closer than BDF2, twist included (it damps the
     // rings' twist oscillations far less)
-    for (what, t, b) in [
-        ("lift", tr_bdf2.lift_m, bdf2_tight.lift_m),
-        ("twist", tr_bdf2.twist_of_range, bdf2_tight.twist_of_range),
-        (
-            "pressure",
-            tr_bdf2.pressure_of_peak,
-            bdf2_tight.pressure_of_peak,
-        ),
-        ("oil", tr_bdf2.oil, bdf2_tight.oil),
-    ] {
-        assert!(t < b, "{what}: TR-BDF2 1e-4 {t:.3e} vs BDF2 1e-4 {b:.3e}");
-    }
+    closer(
+        ("TR-BDF2 1e-4", &tr_bdf2),
+        ("BDF2 1e-4", &bdf2_tight),
+        &["lift", "twist", "pressure", "oil"],
+    );
     assert!(bdf2.blowby <= Limits::ISSUE_5.blowby, "{bdf2:?}");
+}
+
+/// Asserts that `better` is closer to the reference than `worse` on each named measure
+/// (`lift`, `twist`, `pressure`, `oil`).
+fn closer(better: (&str, &Accuracy), worse: (&str, &Accuracy), measures: &[&str]) {
+    let pick = |a: &Accuracy, what: &str| match what {
+        "lift" => a.lift_m,
+        "twist" => a.twist_of_range,
+        "pressure" => a.pressure_of_peak,
+        "oil" => a.oil,
+        _ => panic!("no measure {what}"),
+    };
+    for &what in measures {
+        let (b, w) = (pick(better.1, what), pick(worse.1, what));
+        assert!(b < w, "{what}: {} {b:.3e} vs {} {w:.3e}", better.0, worse.0);
+    }
 }
 
 /// The full criteria of issue 5 for the default settings (TR-BDF2, local error 1e-6), on

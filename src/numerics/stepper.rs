@@ -760,19 +760,32 @@ mod tests {
     use crate::numerics::newton::NewtonSettings;
     use crate::physics::assembly::Sink;
 
-    /// `dy/dt = -lambda (y - g(t))` as storage `y` and flux `lambda (y - g)`; also carries a
-    /// second row `dz/dt = y` (an integral) to check the accumulated-flow bookkeeping.
-    struct Relax {
-        lambda: f64,
+    /// Two rows with storage `y` and the linear flux `F = A y + f g(t)`, i.e.
+    /// `dy/dt = -(A y + f g)`: the test problems of this module.
+    struct Linear {
+        a: [[f64; 2]; 2],
+        f: [f64; 2],
         history: Vec<f64>,
         w: f64,
         g: f64,
     }
 
-    impl Relax {
-        fn new(lambda: f64) -> Self {
+    impl Linear {
+        /// `dy/dt = -lambda (y - g(t))` and a second row `dz/dt = y` (an integral, to check
+        /// the accumulated-flow bookkeeping).
+        fn relax(lambda: f64) -> Self {
+            Self::new([[lambda, 0.0], [-1.0, 0.0]], [-lambda, 0.0])
+        }
+
+        /// `x' = v`, `v' = -omega^2 x` (flux `(-v, omega^2 x)`).
+        fn oscillator(omega: f64) -> Self {
+            Self::new([[0.0, -1.0], [omega * omega, 0.0]], [0.0, 0.0])
+        }
+
+        fn new(a: [[f64; 2]; 2], f: [f64; 2]) -> Self {
             Self {
-                lambda,
+                a,
+                f,
                 history: vec![0.0; 2],
                 w: 0.0,
                 g: 0.0,
@@ -780,17 +793,20 @@ mod tests {
         }
     }
 
-    impl NonlinearSystem for Relax {
+    impl NonlinearSystem for Linear {
         type Error = String;
         fn len(&self) -> usize {
             2
         }
         fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), String> {
-            r[0] = y[0] - self.history[0] + self.w * self.lambda * (y[0] - self.g);
-            r[1] = y[1] - self.history[1] - self.w * y[0];
-            jac.add(0, 0, 1.0 + self.w * self.lambda);
-            jac.add(1, 0, -self.w);
-            jac.add(1, 1, 1.0);
+            for i in 0..2 {
+                let flux = self.a[i][0] * y[0] + self.a[i][1] * y[1] + self.f[i] * self.g;
+                r[i] = y[i] - self.history[i] + self.w * flux;
+                for j in 0..2 {
+                    let d = if i == j { 1.0 } else { 0.0 };
+                    jac.add(i, j, d + self.w * self.a[i][j]);
+                }
+            }
             Ok(())
         }
         fn project(&self, _y: &mut [f64]) {}
@@ -800,7 +816,7 @@ mod tests {
         }
     }
 
-    impl StepProblem for Relax {
+    impl StepProblem for Linear {
         type Input = f64;
         fn storage(&self, y: &[f64], s: &mut [f64]) {
             s.copy_from_slice(y);
@@ -836,7 +852,7 @@ mod tests {
     /// Error at t = 1 of y' = -(y - sin t), y(0) = 0, exact y = (sin t - cos t + e^-t)/2.
     fn error_at_one(scheme: Scheme, dt: f64) -> f64 {
         let mut st = stepper(scheme, dt, None);
-        let mut sys = Relax::new(1.0);
+        let mut sys = Linear::relax(1.0);
         let mut y = [0.0, 0.0];
         st.advance(&mut sys, &mut y, 0.0, 1.0, f64::sin, |_, _, _, _| {})
             .unwrap();
@@ -862,62 +878,15 @@ mod tests {
         );
     }
 
-    /// `x' = v`, `v' = -omega^2 x` as storage `(x, v)` and flux `(-v, omega^2 x)`.
-    struct Oscillator {
-        omega: f64,
-        history: Vec<f64>,
-        w: f64,
-    }
-
-    impl NonlinearSystem for Oscillator {
-        type Error = String;
-        fn len(&self) -> usize {
-            2
-        }
-        fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), String> {
-            let k = self.omega * self.omega;
-            r[0] = y[0] - self.history[0] - self.w * y[1];
-            r[1] = y[1] - self.history[1] + self.w * k * y[0];
-            jac.add(0, 0, 1.0);
-            jac.add(0, 1, -self.w);
-            jac.add(1, 0, self.w * k);
-            jac.add(1, 1, 1.0);
-            Ok(())
-        }
-        fn project(&self, _y: &mut [f64]) {}
-        fn scales(&self, _y: &[f64], u: &mut [f64], s: &mut [f64]) {
-            u.fill(1.0);
-            s.fill(1.0);
-        }
-    }
-
-    impl StepProblem for Oscillator {
-        type Input = ();
-        fn storage(&self, y: &[f64], s: &mut [f64]) {
-            s.copy_from_slice(y);
-        }
-        fn begin_step(&mut self, history: &[f64], w: f64, _: &()) {
-            self.history = history.to_vec();
-            self.w = w;
-        }
-        fn error_scales(&mut self, _y: &[f64], s: &mut [f64]) {
-            s.fill(1.0);
-        }
-    }
-
     /// Amplitude `sqrt(x^2 + (v / omega)^2)` after ten periods of the unit oscillation at
     /// `omega h = 0.5`.
     fn amplitude_after_ten_periods(scheme: Scheme) -> f64 {
         let omega = 2.0 * std::f64::consts::PI;
         let h = 0.5 / omega;
         let mut st = stepper(scheme, h, None);
-        let mut sys = Oscillator {
-            omega,
-            history: vec![0.0; 2],
-            w: 0.0,
-        };
+        let mut sys = Linear::oscillator(omega);
         let mut y = [1.0, 0.0];
-        st.advance(&mut sys, &mut y, 0.0, 10.0, |_| (), |_, _, _, _| {})
+        st.advance(&mut sys, &mut y, 0.0, 10.0, |_| 0.0, |_, _, _, _| {})
             .unwrap();
         (y[0] * y[0] + (y[1] / omega).powi(2)).sqrt()
     }
@@ -944,7 +913,7 @@ mod tests {
         for scheme in [Scheme::Bdf2, Scheme::TrBdf2] {
             let mut st = stepper(scheme, 0.2, Some(1e-5));
             st.dt_next = 1e-3;
-            let mut sys = Relax::new(50.0);
+            let mut sys = Linear::relax(50.0);
             let mut y = [1.0, 0.0];
             let (mut q, mut q_old, mut rate) = (0.0, 0.0, y[0]);
             st.advance(
@@ -976,7 +945,7 @@ mod tests {
         let run = |tol: f64| {
             let mut st = stepper(scheme, 1.0, Some(tol));
             st.dt_next = 1e-3;
-            let mut sys = Relax::new(1.0);
+            let mut sys = Linear::relax(1.0);
             let mut y = [0.0, 0.0];
             st.advance(&mut sys, &mut y, 0.0, 5.0, f64::sin, |_, _, _, _| {})
                 .unwrap();
@@ -1008,7 +977,7 @@ mod tests {
     #[test]
     fn continues_across_intervals_and_restarts_when_the_state_is_changed() {
         let mut st = stepper(Scheme::Bdf2, 0.1, None);
-        let mut sys = Relax::new(1.0);
+        let mut sys = Linear::relax(1.0);
         let mut y = [0.0, 0.0];
         let mut first = Vec::new();
         st.advance(&mut sys, &mut y, 0.0, 0.5, f64::sin, |_, _, w, _| {
