@@ -6,7 +6,7 @@
 //! What is shown here: BDF2 with error control is far closer to the reference than
 //! backward Euler at the input interval (the scheme before issue 5), a tighter tolerance
 //! brings every measure closer, TR-BDF2 is closer than BDF2 at the same tolerance, and the
-//! default (TR-BDF2 at a local error of 1e-6) meets the full criteria (lift 0.5 µm, twist
+//! default (TR-BDF2 at a local error of 1e-6, 1e-5 for the flank cell pressures) meets the full criteria (lift 0.5 µm, twist
 //! 1 % of its range, pressures 1 % of their peak, blowby and oil 1 %). The hardest event is
 //! the oil control ring's bounce after firing TDC; see BENCHMARKS.md "Accuracy".
 
@@ -39,9 +39,12 @@ fn error_control_converges_towards_the_reference() {
     let (cfg, cycle) = baseline();
     let interval = cfg.output.input_interval_deg;
     let reference = run(&cfg, &cycle, &reference_solver(&cfg.solver), interval);
+    // one error test on every unknown, so that the schemes and tolerances are compared
+    // on equal terms
     let with = |time_scheme: TimeScheme, tol: f64| SolverParams {
         time_scheme,
         local_error_tolerance: tol,
+        flank_pressure_error_factor: 1.0,
         ..cfg.solver.clone()
     };
     let cases = [

@@ -25,6 +25,17 @@ pub struct SolverParams {
     /// control off (the step then grows after fast Newton convergence, up to
     /// `max_step_deg`).
     pub local_error_tolerance: f64,
+    /// Factor on `local_error_tolerance` for the gas pressures of the flank control
+    /// volumes, dimensionless (1 = the same test as every other unknown). They follow the
+    /// ring's motion and the region pressures, which keep the full tolerance; at 10 the
+    /// example engine takes 30 % fewer steps with results still within the issue-5
+    /// criteria (BENCHMARKS.md). Optional, 1 if absent.
+    #[serde(default = "one")]
+    pub flank_pressure_error_factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The time discretisation, as spelled in the configuration file.

@@ -41,6 +41,10 @@ pub struct Scales {
     pub pressure_pa: f64,
     /// Clearance scale `h_ref`, m.
     pub clearance_m: f64,
+    /// Factor on the flank cell pressures' scales in the local-error test only (not in
+    /// Newton's scaling), dimensionless: their local error may be this many times the
+    /// tolerance (`solver.flank_pressure_error_factor`).
+    pub flank_pressure_error_factor: f64,
 }
 
 impl Default for Scales {
@@ -48,6 +52,7 @@ impl Default for Scales {
         Self {
             pressure_pa: 1e5,
             clearance_m: 1e-6,
+            flank_pressure_error_factor: 1.0,
         }
     }
 }
@@ -534,12 +539,25 @@ impl<'a> StepSystem<'a> {
     }
 
     /// Scales of the unknowns for the local-error test: those of Newton's scaling at the
-    /// current flux weight (a rate's scale is the clearance scale over the step).
+    /// current flux weight (a rate's scale is the clearance scale over the step), the flank
+    /// cell pressures' times [`Scales::flank_pressure_error_factor`].
     pub fn error_scales_into(&mut self, y: &[f64], scales: &mut [f64]) {
         let mut rs = std::mem::take(&mut self.residual_scales);
         rs.resize(scales.len(), 0.0);
-        self.pack.scales_into(self.dt, y, scales, &mut rs);
+        let pack = self.pack;
+        pack.scales_into(self.dt, y, scales, &mut rs);
         self.residual_scales = rs;
+        let f = pack.scales.flank_pressure_error_factor;
+        if f != 1.0 {
+            let l = &pack.layout;
+            for i in 0..l.n_rings {
+                for side in Side::BOTH {
+                    for j in 0..l.cells {
+                        scales[l.cell_pressure(i, side, j)] *= f;
+                    }
+                }
+            }
+        }
     }
 
     /// What the loads on ring `i` depend on, read out of state `y`.

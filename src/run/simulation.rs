@@ -216,7 +216,8 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation of `params` with the solver settings `solver`.
     pub fn new(params: RingPackParams, solver: &SolverParams) -> Self {
-        let pack = RingPack::new(params, solver.cells_per_flank);
+        let mut pack = RingPack::new(params, solver.cells_per_flank);
+        pack.scales.flank_pressure_error_factor = solver.flank_pressure_error_factor;
         let n = pack.layout.n_rings;
         let newton = Newton::new(NewtonSettings {
             tolerance: solver.newton_tolerance,

@@ -540,6 +540,13 @@ impl Checker<'_> {
             Closed(1.0),
             "(0 = no error control)",
         );
+        self.range(
+            "solver.flank_pressure_error_factor",
+            s.flank_pressure_error_factor,
+            Open(0.0),
+            Closed(1e6),
+            "",
+        );
     }
 
     fn output(&mut self, o: &OutputParams) {
