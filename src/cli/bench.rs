@@ -82,6 +82,9 @@ pub struct BenchReport {
     pub newton: NewtonStats,
     /// The linear solver that was used.
     pub linear_solver: &'static str,
+    /// The unknowns (grouped as by [`crate::physics::layout::Layout::group`]) with the
+    /// largest scaled local error on accepted steps, with how many steps, most first.
+    pub limiting: Vec<(String, u64)>,
 }
 
 fn newton_delta(a: &NewtonStats, b: &NewtonStats) -> NewtonStats {
@@ -129,6 +132,7 @@ pub fn bench(
     }
     let steps0 = sim.stepper.stats;
     let newton0 = sim.stepper.newton.stats;
+    let limiting0 = sim.stepper.limiting.clone();
     let t = Instant::now();
     let end = warm_end + per_cycle * cycles as u64;
     if let Err(e) = run_samples(
@@ -141,6 +145,20 @@ pub fn bench(
         return Err(fail(&sim, e));
     }
     let wall_s = t.elapsed().as_secs_f64();
+    let layout = &sim.pack.layout;
+    let mut groups: Vec<(String, u64)> = Vec::new();
+    for (i, &c) in sim.stepper.limiting.iter().enumerate() {
+        let c = c - limiting0.get(i).copied().unwrap_or(0);
+        if c == 0 {
+            continue;
+        }
+        let g = layout.group(i);
+        match groups.iter_mut().find(|(name, _)| *name == g) {
+            Some(e) => e.1 += c,
+            None => groups.push((g, c)),
+        }
+    }
+    groups.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
     Ok(BenchReport {
         cells_per_flank: sim.pack.layout.cells,
         cycles,
@@ -154,6 +172,7 @@ pub fn bench(
         },
         newton: newton_delta(&sim.stepper.newton.stats, &newton0),
         linear_solver: sim.stepper.newton.linear_solver_name().unwrap_or("none"),
+        limiting: groups,
     })
 }
 
@@ -189,6 +208,16 @@ impl BenchReport {
             n.factorisations as f64 / steps,
             n.backtracks as f64 / steps
         );
+        let estimated: u64 = self.limiting.iter().map(|(_, c)| c).sum();
+        if estimated > 0 {
+            let top: Vec<String> = self
+                .limiting
+                .iter()
+                .take(4)
+                .map(|(g, c)| format!("{g} {:.0} %", 100.0 * *c as f64 / estimated as f64))
+                .collect();
+            s += &format!("step set by                {}\n", top.join(", "));
+        }
         s += &format!("cost of one step           {:8.1} us\n", us(step));
         s += &format!(
             "  assembly                 {:8.1} us ({:4.1} %)\n",

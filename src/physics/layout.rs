@@ -177,6 +177,24 @@ impl Layout {
         region_name(k)
     }
 
+    /// The group an index belongs to, for diagnostics: [`Self::describe`] without the
+    /// cell number ("ring 3 upper flank pressure").
+    pub fn group(&self, index: usize) -> String {
+        let block = self.ring_block();
+        let local = index % block;
+        if index < self.n_rings * block && local >= RING_HEAD {
+            let c = (local - RING_HEAD) / 2;
+            let side = if c < self.cells { "upper" } else { "lower" };
+            let what = if (local - RING_HEAD).is_multiple_of(2) {
+                "pressure"
+            } else {
+                "oil fraction"
+            };
+            return format!("ring {} {side} flank {what}", index / block + 1);
+        }
+        self.describe(index)
+    }
+
     /// Which kind of unknown an index is, for diagnostics.
     pub fn describe(&self, index: usize) -> String {
         let block = self.ring_block();
@@ -244,6 +262,23 @@ mod tests {
         }
         assert!(seen.iter().all(|&n| n == 1));
         assert_eq!(l.len(), 3 * (5 + 28) + 5);
+    }
+
+    #[test]
+    fn groups_drop_only_the_cell_number() {
+        let l = Layout::new(3, 7);
+        assert_eq!(l.group(l.twist(2)), "ring 3 twist");
+        assert_eq!(l.group(l.region(1)), l.describe(l.region(1)));
+        for cell in [0, 6] {
+            assert_eq!(
+                l.group(l.cell_pressure(1, Side::Lower, cell)),
+                "ring 2 lower flank pressure"
+            );
+            assert_eq!(
+                l.group(l.cell_oil_fraction(0, Side::Upper, cell)),
+                "ring 1 upper flank oil fraction"
+            );
+        }
     }
 
     #[test]
