@@ -181,9 +181,9 @@ ringpack:
       min_step_deg: 1.0e-8         # below this the step is reported as failed (1e-5 was too coarse: docs/config.md)
       newton_tolerance: 1.0e-10    # scaled residual, max norm
       max_newton_iterations: 12    # before the step is cut
-      time_scheme: tr_bdf2         # second order, two stages per step: keeps the rings' twist oscillations (bdf2: damps them; backward_euler: first order)
-      local_error_tolerance: 1.0e-6  # adaptive step: largest local error relative to each unknown's scale; 1e-6 meets the issue-5 accuracy criteria (docs/config.md); 0 = off
-      flank_pressure_error_factor: 10.0  # the flank cell pressures' local error may be 10x the tolerance: 30 % fewer steps, still within the issue-5 criteria (docs/config.md)
+      time_scheme: esdirk4         # fourth order, five implicit stages per step (L-stable): keeps the rings' twist oscillations at a fifth of TR-BDF2's steps (tr_bdf2, bdf2: second order; backward_euler: first)
+      local_error_tolerance: 3.0e-6  # adaptive step: largest local error relative to each unknown's scale; 3e-6 meets the issue-5 accuracy criteria with esdirk4 (docs/config.md); 0 = off
+      flank_pressure_error_factor: 10.0  # the flank cell pressures' local error may be 10x the tolerance: 20-30 % fewer steps, still within the issue-5 criteria (docs/config.md)
 
     output:
       input_interval_deg: 0.25     # input samples per crank angle

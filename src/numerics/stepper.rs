@@ -1,5 +1,5 @@
-//! Implicit time stepping: backward Euler, variable-step BDF2 or TR-BDF2, with an
-//! adaptive step inside each input interval.
+//! Implicit time stepping: backward Euler, variable-step BDF2, TR-BDF2 or an ESDIRK
+//! Runge-Kutta method, with an adaptive step inside each input interval.
 //!
 //! Every residual row of a [`StepProblem`] reads `S(y) - history + w F(y)`: a storage
 //! `S` (mass, volume, momentum, position), a flux or force `F` at the end of the step and
@@ -17,12 +17,20 @@
 //!   formula through `t_n`, `t_n + gamma h` and `t_n + h` (the same `w`). Second order and
 //!   L-stable like BDF2, but it damps a resolved oscillation far less: at 0.5 rad per step
 //!   a swing loses 0.3 % of its amplitude per period against BDF2's 11 %, which matters
-//!   for the lightly damped ring twist modes (BENCHMARKS.md).
+//!   for the lightly damped ring twist modes (BENCHMARKS.md);
+//! - ESDIRK ([`Esdirk`]: [`ESDIRK4`], fourth order, five implicit stages; [`ESDIRK3`]):
+//!   stage `i` has `history = S_n - h sum_{j<i} a_ij F_j`, `w = gamma h` (the same for
+//!   every stage), with `F_0` the flux at the start (evaluated, as for TR-BDF2) and `F_j`
+//!   of a solved stage read off its rows, `(history_j - S(Y_j)) / w`; the result is the
+//!   last stage. Its error estimate is the embedded result's difference, filtered
+//!   through the last stage's Newton matrix; the step follows the embedded order.
 //!
 //! Because `c1 - c2 = 1`, a quantity accumulated with the same recurrence
 //! (`Q_{n+1} = c1 Q_n - c2 Q_{n-1} + w q_{n+1} + w_0 q_n`, see [`StepWeights::accumulate`];
 //! `w_0` is non-zero only in TR-BDF2's trapezoidal stage, whose stages a driver sees as
-//! two steps) keeps
+//! two steps, and in ESDIRK's first implicit stage: a driver sees an ESDIRK step's
+//! implicit stages as steps with `c1 = 1, c2 = 0, w = h b_j`, partial sums that end at the
+//! result's quadrature `h sum b_j q_j`) keeps
 //! "inventory minus what crossed the boundary" constant to round-off: the integrated
 //! flows of the driver stay exactly mass-conserving with either scheme.
 //!
@@ -72,6 +80,118 @@ pub enum Scheme {
     Bdf2,
     /// TR-BDF2 (second order, one step method of two implicit stages).
     TrBdf2,
+    /// An ESDIRK Runge-Kutta method (explicit first stage, one diagonal coefficient,
+    /// stiffly accurate, L-stable, embedded error estimate): see [`ESDIRK3`], [`ESDIRK4`].
+    Esdirk(&'static Esdirk),
+}
+
+/// A singly diagonally implicit Runge-Kutta tableau with an explicit first stage, stiffly
+/// accurate (the result is the last stage), with an embedded method of one order less.
+#[derive(Debug, PartialEq)]
+pub struct Esdirk {
+    /// Name, as in the literature.
+    pub name: &'static str,
+    /// Order of the result.
+    pub order: usize,
+    /// Order of the embedded result (the error estimate's; it sets the step).
+    pub embedded_order: usize,
+    /// The diagonal coefficient.
+    pub gamma: f64,
+    /// Stage times as fractions of the step (`c[0] = 0`, last = 1).
+    pub c: &'static [f64],
+    /// Strictly lower part of `A`, row `i` (stages 1..) holds `a[i][0..i]`; row 0 empty.
+    /// The last row is the result's weights `b` (without `gamma`).
+    pub a: &'static [&'static [f64]],
+    /// Weights of the embedded result, one per stage.
+    pub b_hat: &'static [f64],
+}
+
+impl Eq for Esdirk {}
+
+/// ESDIRK3(2)4L[2]SA of Kennedy & Carpenter (2003, the implicit part of ARK3(2)4L[2]SA):
+/// third order, embedded second order, four stages (three implicit), L-stable.
+pub const ESDIRK3: Esdirk = Esdirk {
+    name: "ESDIRK3(2)4L[2]SA",
+    order: 3,
+    embedded_order: 2,
+    gamma: 1767732205903.0 / 4055673282236.0,
+    c: &[0.0, 1767732205903.0 / 2027836641118.0, 3.0 / 5.0, 1.0],
+    a: &[
+        &[],
+        &[1767732205903.0 / 4055673282236.0],
+        &[
+            2746238789719.0 / 10658868560708.0,
+            -640167445237.0 / 6845629431997.0,
+        ],
+        &[
+            1471266399579.0 / 7840856788654.0,
+            -4482444167858.0 / 7529755066697.0,
+            11266239266428.0 / 11593286722821.0,
+        ],
+    ],
+    b_hat: &[
+        2756255671327.0 / 12835298489170.0,
+        -10771552573575.0 / 22201958757719.0,
+        9247589265047.0 / 10645013368117.0,
+        2193209047091.0 / 5459859503100.0,
+    ],
+};
+
+/// ESDIRK4(3)6L[2]SA of Kennedy & Carpenter (2003, the implicit part of ARK4(3)6L[2]SA):
+/// fourth order, embedded third order, six stages (five implicit), L-stable.
+pub const ESDIRK4: Esdirk = Esdirk {
+    name: "ESDIRK4(3)6L[2]SA",
+    order: 4,
+    embedded_order: 3,
+    gamma: 0.25,
+    c: &[0.0, 0.5, 83.0 / 250.0, 31.0 / 50.0, 17.0 / 20.0, 1.0],
+    a: &[
+        &[],
+        &[0.25],
+        &[8611.0 / 62500.0, -1743.0 / 31250.0],
+        &[
+            5012029.0 / 34652500.0,
+            -654441.0 / 2922500.0,
+            174375.0 / 388108.0,
+        ],
+        &[
+            15267082809.0 / 155376265600.0,
+            -71443401.0 / 120774400.0,
+            730878875.0 / 902184768.0,
+            2285395.0 / 8070912.0,
+        ],
+        &[
+            82889.0 / 524892.0,
+            0.0,
+            15625.0 / 83664.0,
+            69875.0 / 102672.0,
+            -2260.0 / 8211.0,
+        ],
+    ],
+    b_hat: &[
+        4586570599.0 / 29645900160.0,
+        0.0,
+        178811875.0 / 945068544.0,
+        814220225.0 / 1159782912.0,
+        -3700637.0 / 11593932.0,
+        61727.0 / 225920.0,
+    ],
+};
+
+impl Esdirk {
+    /// Number of stages (the first explicit).
+    pub fn stages(&self) -> usize {
+        self.c.len()
+    }
+
+    /// `A[i][j]`, the diagonal included.
+    pub fn coefficient(&self, i: usize, j: usize) -> f64 {
+        match j.cmp(&i) {
+            std::cmp::Ordering::Less => self.a[i][j],
+            std::cmp::Ordering::Equal if i > 0 => self.gamma,
+            _ => 0.0,
+        }
+    }
 }
 
 /// TR-BDF2's stage fraction `gamma = 2 - sqrt(2)`: with it both stages have the same flux
@@ -255,12 +375,15 @@ impl History {
 struct Attempt {
     /// Newton iterations (both stages for TR-BDF2).
     iterations: usize,
-    /// Order of the scheme.
+    /// Order of the error estimate (the scheme's, the embedded method's for ESDIRK).
     order: usize,
     /// The weights of the (last) stage.
     weights: StepWeights,
     /// Factor turning `y_new - y_pred` into the local error, if there is an estimate.
     error_factor: Option<f64>,
+    /// ESDIRK: the largest local error over its scale and the unknown where it is,
+    /// computed by the attempt (`None` if the Newton matrix could not filter it).
+    error: Option<(f64, usize)>,
     /// TR-BDF2: the end time and the weights of the first (trapezoidal) stage, the very
     /// weights its rows used (so that a driver's totals follow them to the bit).
     first_stage: Option<(f64, StepWeights)>,
@@ -340,6 +463,10 @@ pub struct Stepper {
     y_stage: Vec<f64>,
     storage_stage: Vec<f64>,
     hist_stage: Vec<f64>,
+    /// ESDIRK: per stage (the first, explicit one unused) its state, flux and history.
+    rk_y: Vec<Vec<f64>>,
+    rk_f: Vec<Vec<f64>>,
+    rk_hist: Vec<Vec<f64>>,
 }
 
 impl Stepper {
@@ -364,6 +491,9 @@ impl Stepper {
             y_stage: Vec::new(),
             storage_stage: Vec::new(),
             hist_stage: Vec::new(),
+            rk_y: Vec::new(),
+            rk_f: Vec::new(),
+            rk_hist: Vec::new(),
         }
     }
 
@@ -389,8 +519,10 @@ impl Stepper {
 
     /// Advance `y` from `t0` to `t1`. `on_step(sys, t_end, weights, y)` runs after every
     /// accepted step with the system still set up for that step (its last evaluation may
-    /// be at an earlier iterate). If `t0` is not the time of the last accepted state, or
-    /// `y` is not that state, the scheme restarts from `y`.
+    /// be at an earlier iterate); for TR-BDF2 and ESDIRK also for every stage before the
+    /// last, in stage order (ESDIRK's stage times `t_n + c_j h` are not monotonic, and its
+    /// weights integrate to the result only at the step's end). If `t0` is not the time of
+    /// the last accepted state, or `y` is not that state, the scheme restarts from `y`.
     pub fn advance<P: StepProblem>(
         &mut self,
         sys: &mut P,
@@ -422,7 +554,8 @@ impl Stepper {
         self.hist_storage.resize(n, 0.0);
         self.err_scales.resize(n, 0.0);
         self.limiting.resize(n, 0);
-        if self.scheme == Scheme::TrBdf2 && self.flux.is_none() {
+        let one_step = matches!(self.scheme, Scheme::TrBdf2 | Scheme::Esdirk(_));
+        if one_step && self.flux.is_none() {
             let mut f = Vec::new();
             let s0 = &self.history.s[self.history.s.len() - 1];
             evaluate_flux(sys, y, s0, &input_at(t0), &mut f).map_err(|e| StepError::StartFlux {
@@ -450,10 +583,10 @@ impl Stepper {
             loop {
                 let t_end = if dt >= remaining { t1 } else { t + dt };
                 let dt_actual = t_end - t;
-                let attempt = if self.scheme == Scheme::TrBdf2 {
-                    self.try_tr_bdf2(sys, t, t_end, &input_at)
-                } else {
-                    self.try_multistep(sys, y, t, t_end, &input_at)
+                let attempt = match self.scheme {
+                    Scheme::TrBdf2 => self.try_tr_bdf2(sys, t, t_end, &input_at),
+                    Scheme::Esdirk(tab) => self.try_esdirk(sys, tab, t, t_end, &input_at),
+                    _ => self.try_multistep(sys, y, t, t_end, &input_at),
                 };
                 match attempt {
                     Ok(a) => {
@@ -461,6 +594,9 @@ impl Stepper {
                         // filtered through the step's Newton matrix so that stiff
                         // components (which relax within the step) do not count
                         let err = match (c.tolerance, a.error_factor) {
+                            (Some(tol), _) if matches!(self.scheme, Scheme::Esdirk(_)) => {
+                                a.error.map(|(e, i)| (e / tol, i))
+                            }
                             (Some(tol), Some(k)) => {
                                 sys.error_scales(&self.y_new, &mut self.err_scales);
                                 let (mut worst, mut at) = (0.0f64, 0);
@@ -507,9 +643,9 @@ impl Stepper {
                         }
                         y.copy_from_slice(&self.y_new);
                         self.history.push(t_end, y, &self.storage_trial);
-                        if let Some((t_g, first)) = a.first_stage {
+                        if one_step {
                             // the fluxes at the new state, evaluated, so that the next
-                            // trapezoidal stage carries no Newton residual of this one;
+                            // step's first stage carries no Newton residual of this one;
                             // from the converged rows if the evaluation is refused
                             let w = a.weights.flux_weight;
                             let mut f = self.flux.take().unwrap_or_default();
@@ -524,9 +660,14 @@ impl Stepper {
                                 );
                             }
                             self.flux = Some(f);
-                            // the driver sees the two stages as two steps
-                            sys.begin_step(&self.hist_stage, first.flux_weight, &input_at(t_g));
-                            on_step(sys, t_g, &first, &self.y_stage);
+                            if let Some((t_g, first)) = a.first_stage {
+                                // the driver sees the two stages as two steps
+                                sys.begin_step(&self.hist_stage, first.flux_weight, &input_at(t_g));
+                                on_step(sys, t_g, &first, &self.y_stage);
+                            }
+                            if let Scheme::Esdirk(tab) = self.scheme {
+                                self.present_stages(sys, tab, t, t_end, &input_at, &mut on_step);
+                            }
                             sys.begin_step(&self.hist_storage, w, &input);
                         }
                         on_step(sys, t_end, &a.weights, y);
@@ -625,6 +766,7 @@ impl Stepper {
             weights,
             error_factor,
             first_stage: None,
+            error: None,
         })
     }
 
@@ -738,7 +880,187 @@ impl Stepper {
             weights,
             error_factor,
             first_stage: Some((t_g, first)),
+            error: None,
         })
+    }
+
+    /// One ESDIRK attempt from the newest accepted state at `t` to `t_end`. Stage `i`
+    /// solves `S(Y_i) = S_n - h sum_{j<i} a_ij F_j - gamma h F(Y_i)`, with `F_0` the flux
+    /// at the start and `F_j` of a solved stage recovered from its rows (so that the
+    /// stages' fluxes are the ones their rows balanced). The result is the last stage
+    /// (`y_new`, its storage in `storage_trial`, its history in `hist_storage`), the error
+    /// estimate `h sum (b_j - b_hat_j) F_j` mapped through the last stage's Newton matrix
+    /// (which is the same for every stage: `dS/dy + gamma h dF/dy`).
+    fn try_esdirk<P: StepProblem>(
+        &mut self,
+        sys: &mut P,
+        tab: &'static Esdirk,
+        t: f64,
+        t_end: f64,
+        input_at: &impl Fn(f64) -> P::Input,
+    ) -> Result<Attempt, NewtonError> {
+        let Some(flux) = self.flux.take() else {
+            return Err(NewtonError::Eval(
+                "ESDIRK step without the fluxes at its start".into(),
+            ));
+        };
+        let result = self.esdirk_stages(sys, tab, &flux, t, t_end, input_at);
+        self.flux = Some(flux);
+        result
+    }
+
+    /// [`Self::try_esdirk`] with the start fluxes lent out.
+    fn esdirk_stages<P: StepProblem>(
+        &mut self,
+        sys: &mut P,
+        tab: &'static Esdirk,
+        flux: &[f64],
+        t: f64,
+        t_end: f64,
+        input_at: &impl Fn(f64) -> P::Input,
+    ) -> Result<Attempt, NewtonError> {
+        let h = t_end - t;
+        let w = tab.gamma * h;
+        let s = tab.stages();
+        let n = flux.len();
+        for v in [&mut self.rk_y, &mut self.rk_f, &mut self.rk_hist] {
+            v.resize_with(s, Vec::new);
+        }
+        let hn = self.history.len();
+        let mut iterations = 0;
+        for i in 1..s {
+            // history of stage i from the start storage and the fluxes of the stages so far
+            let mut hist = std::mem::take(&mut self.rk_hist[i]);
+            hist.clear();
+            hist.extend_from_slice(&self.history.s[self.history.s.len() - 1]);
+            for j in 0..i {
+                let a = h * tab.a[i][j];
+                if a != 0.0 {
+                    let f = if j == 0 { flux } else { &self.rk_f[j] };
+                    for (v, fj) in hist.iter_mut().zip(f) {
+                        *v -= a * fj;
+                    }
+                }
+            }
+            let t_i = t + tab.c[i] * h;
+            sys.begin_step(&hist, w, &input_at(t_i));
+            // Newton's start: the cubic through the newest history states and the stages
+            // solved so far (at most three of them)
+            let mut guess = std::mem::take(&mut self.rk_y[i]);
+            if self.extrapolate {
+                let stages = (i - 1).min(3);
+                let from_history = (KEPT_STATES - stages).min(hn);
+                let mut points: [(f64, &[f64]); KEPT_STATES] = [(0.0, &[]); KEPT_STATES];
+                let mut k = 0;
+                for m in hn - from_history..hn {
+                    points[k] = (self.history.t[m], &self.history.y[m]);
+                    k += 1;
+                }
+                for j in i - stages..i {
+                    points[k] = (t + tab.c[j] * h, &self.rk_y[j]);
+                    k += 1;
+                }
+                lagrange_into(&points[..k], t_i, &mut guess);
+            } else {
+                guess.clear();
+                guess.extend_from_slice(&self.history.y[hn - 1]);
+            }
+            let solved = self.newton.solve(sys, &mut guess);
+            self.rk_y[i] = guess;
+            self.rk_hist[i] = hist;
+            iterations += solved?;
+            // its flux, from its rows: S(Y_i) = hist - w F_i
+            let mut f = std::mem::take(&mut self.rk_f[i]);
+            f.resize(n, 0.0);
+            sys.storage(&self.rk_y[i], &mut self.storage_trial);
+            for ((fi, h_i), s_i) in f.iter_mut().zip(&self.rk_hist[i]).zip(&self.storage_trial) {
+                *fi = (h_i - s_i) / w;
+            }
+            self.rk_f[i] = f;
+        }
+        self.y_new.clone_from(&self.rk_y[s - 1]);
+        self.hist_storage.clone_from(&self.rk_hist[s - 1]);
+        // storage_trial holds the last stage's storage
+        let weights = StepWeights {
+            c1: 1.0,
+            c2: 0.0,
+            flux_weight: w,
+            start_flux_weight: if s == 2 { h * tab.a[1][0] } else { 0.0 },
+            dt: h,
+        };
+        // error estimate: the embedded result's difference, in storage units, through
+        // the Newton matrix
+        let error = match self.control.tolerance {
+            Some(_) => {
+                let mut e = std::mem::take(&mut self.err_vec);
+                e.clear();
+                e.resize(n, 0.0);
+                for j in 0..s {
+                    let b = if j == s - 1 {
+                        tab.gamma
+                    } else {
+                        tab.a[s - 1][j]
+                    };
+                    let d = h * (b - tab.b_hat[j]);
+                    let f = if j == 0 { flux } else { &self.rk_f[j] };
+                    for (v, fj) in e.iter_mut().zip(f) {
+                        *v += d * fj;
+                    }
+                }
+                // e = S(y) - S(y_hat) = -(h sum (b - b_hat) F): the sign does not matter
+                let ok = self.newton.solve_with_last_jacobian(&mut e).is_ok();
+                sys.error_scales(&self.y_new, &mut self.err_scales);
+                let (mut worst, mut at) = (0.0f64, 0);
+                for (i, (v, sc)) in e.iter().zip(&self.err_scales).enumerate() {
+                    let d = (v / sc.max(self.y_new[i].abs())).abs();
+                    if d > worst {
+                        (worst, at) = (d, i);
+                    }
+                }
+                self.err_vec = e;
+                ok.then_some((worst, at))
+            }
+            None => None,
+        };
+        Ok(Attempt {
+            iterations,
+            order: tab.embedded_order,
+            weights,
+            error_factor: None,
+            first_stage: None,
+            error,
+        })
+    }
+
+    /// Show an accepted ESDIRK step's stages but the last to `on_step`, as steps whose
+    /// weights add the stage's flux with its weight in the result (`h b_j`; the first also
+    /// the start's): the driver's integrals reach the step's end with the result's
+    /// quadrature (between the stages they hold partial sums, not values at the stage
+    /// times). Leaves `sys` set up for the last stage's rows.
+    fn present_stages<P: StepProblem>(
+        &self,
+        sys: &mut P,
+        tab: &'static Esdirk,
+        t: f64,
+        t_end: f64,
+        input_at: &impl Fn(f64) -> P::Input,
+        on_step: &mut impl FnMut(&mut P, f64, &StepWeights, &[f64]),
+    ) {
+        let h = t_end - t;
+        let s = tab.stages();
+        let w = tab.gamma * h;
+        for i in 1..s - 1 {
+            let t_i = t + tab.c[i] * h;
+            let weights = StepWeights {
+                c1: 1.0,
+                c2: 0.0,
+                flux_weight: h * tab.a[s - 1][i],
+                start_flux_weight: if i == 1 { h * tab.a[s - 1][0] } else { 0.0 },
+                dt: (tab.c[i] - tab.c[i - 1]) * h,
+            };
+            sys.begin_step(&self.rk_hist[i], w, &input_at(t_i));
+            on_step(sys, t_i, &weights, &self.rk_y[i]);
+        }
     }
 
     /// Largest estimated local error over its scale, `k (M' + w F')^{-1} (S(y_new) -
@@ -949,7 +1271,12 @@ mod tests {
     fn accumulated_flux_matches_the_integral_row_to_round_off_with_variable_steps() {
         // the second row integrates y; accumulating y with the step weights must give the
         // same number, whatever the step sequence (error control varies the steps)
-        for scheme in [Scheme::Bdf2, Scheme::TrBdf2] {
+        for scheme in [
+            Scheme::Bdf2,
+            Scheme::TrBdf2,
+            Scheme::Esdirk(&ESDIRK3),
+            Scheme::Esdirk(&ESDIRK4),
+        ] {
             let mut st = stepper(scheme, 0.2, Some(1e-5));
             st.dt_next = 1e-3;
             let mut sys = Linear::relax(50.0);
@@ -1011,6 +1338,121 @@ mod tests {
             "{scheme:?} step ratio {}",
             n6 / n4
         );
+    }
+
+    #[test]
+    fn esdirk_tableaux_satisfy_their_order_conditions() {
+        for tab in [&ESDIRK3, &ESDIRK4] {
+            let s = tab.stages();
+            let a = |i: usize, j: usize| tab.coefficient(i, j);
+            let b: Vec<f64> = (0..s).map(|j| a(s - 1, j)).collect();
+            let c = tab.c;
+            for i in 0..s {
+                let row: f64 = (0..s).map(|j| a(i, j)).sum();
+                assert!((row - c[i]).abs() < 1e-14, "{} row {i}", tab.name);
+            }
+            let ac: Vec<f64> = (0..s)
+                .map(|i| (0..s).map(|j| a(i, j) * c[j]).sum())
+                .collect();
+            let ac2: Vec<f64> = (0..s)
+                .map(|i| (0..s).map(|j| a(i, j) * c[j] * c[j]).sum())
+                .collect();
+            let aac: Vec<f64> = (0..s)
+                .map(|i| (0..s).map(|j| a(i, j) * ac[j]).sum())
+                .collect();
+            // the conditions up to order 4 (Butcher): sum of b_i g_i against the exact value
+            let conditions: [(&[f64], f64); 8] = [
+                (&[1.0; 6][..s], 1.0),
+                (c, 0.5),
+                (&c.iter().map(|x| x * x).collect::<Vec<_>>(), 1.0 / 3.0),
+                (&ac, 1.0 / 6.0),
+                (&c.iter().map(|x| x * x * x).collect::<Vec<_>>(), 0.25),
+                (
+                    &c.iter().zip(&ac).map(|(x, y)| x * y).collect::<Vec<_>>(),
+                    0.125,
+                ),
+                (&ac2, 1.0 / 12.0),
+                (&aac, 1.0 / 24.0),
+            ];
+            let holds = |w: &[f64], k: usize| {
+                let (g, exact) = conditions[k];
+                let v: f64 = w.iter().zip(g).map(|(w, g)| w * g).sum();
+                (v - exact).abs() < 1e-12
+            };
+            // order p: the first 1, 2, 4, 8 conditions for p = 1..4
+            let count = |p: usize| [1, 2, 4, 8][p - 1];
+            for k in 0..count(tab.order) {
+                assert!(holds(&b, k), "{}: condition {k} of b", tab.name);
+            }
+            for k in 0..count(tab.embedded_order) {
+                assert!(holds(tab.b_hat, k), "{}: condition {k} of b_hat", tab.name);
+            }
+            assert!(
+                !(count(tab.embedded_order)..count(tab.embedded_order + 1))
+                    .all(|k| holds(tab.b_hat, k)),
+                "{}: the embedded method is of order {} exactly",
+                tab.name,
+                tab.embedded_order
+            );
+        }
+    }
+
+    #[test]
+    fn esdirk_methods_converge_at_their_orders() {
+        for (tab, ratio) in [(&ESDIRK3, 8.0), (&ESDIRK4, 16.0)] {
+            let scheme = Scheme::Esdirk(tab);
+            let r = error_at_one(scheme, 0.02) / error_at_one(scheme, 0.01);
+            assert!(
+                (r / ratio - 1.0).abs() < 0.15,
+                "{}: halving ratio {r} against {ratio}",
+                tab.name
+            );
+        }
+        // the fourth-order method is far more accurate than TR-BDF2 at the same step
+        assert!(
+            error_at_one(Scheme::Esdirk(&ESDIRK4), 0.05)
+                < 1e-3 * error_at_one(Scheme::TrBdf2, 0.05)
+        );
+    }
+
+    #[test]
+    fn esdirk4_keeps_a_resolved_oscillation() {
+        // at omega h = 0.5 the amplification factor of ESDIRK4(3)6L[2]SA is 1 - 4e-5 per
+        // step in modulus: ten periods keep more than 99.5 % of the amplitude
+        let a = amplitude_after_ten_periods(Scheme::Esdirk(&ESDIRK4));
+        assert!((0.995..1.0).contains(&a), "ESDIRK4 {a}");
+    }
+
+    #[test]
+    fn esdirk_error_control_bounds_the_error() {
+        let exact = |t: f64| 0.5 * (t.sin() - t.cos() + (-t).exp());
+        for tab in [&ESDIRK3, &ESDIRK4] {
+            let run = |tol: f64| {
+                let mut st = stepper(Scheme::Esdirk(tab), 1.0, Some(tol));
+                st.dt_next = 1e-3;
+                let mut sys = Linear::relax(1.0);
+                let mut y = [0.0, 0.0];
+                st.advance(&mut sys, &mut y, 0.0, 5.0, f64::sin, |_, _, _, _| {})
+                    .unwrap();
+                let err = (y[0] - exact(5.0)).abs();
+                assert!(
+                    err < st.stats.accepted as f64 * tol,
+                    "{} tol {tol}: {err} {:?}",
+                    tab.name,
+                    st.stats
+                );
+                st.stats.accepted as f64
+            };
+            // the step follows the embedded order p: h ~ tol^(1/(p+1)) (tolerances tight
+            // enough that the largest step does not limit)
+            let ratio = run(1e-10) / run(1e-6);
+            let expected = 1e4f64.powf(1.0 / (tab.embedded_order as f64 + 1.0));
+            assert!(
+                (ratio / expected - 1.0).abs() < 0.35,
+                "{}: step ratio {ratio} against {expected}",
+                tab.name
+            );
+        }
     }
 
     #[test]

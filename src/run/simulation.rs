@@ -9,7 +9,9 @@
 use crate::numerics::newton::{Newton, NewtonSettings};
 use crate::numerics::params::SolverParams;
 use crate::numerics::params::TimeScheme;
-use crate::numerics::stepper::{Scheme, StepControl, StepError, StepWeights, Stepper};
+use crate::numerics::stepper::{
+    Scheme, StepControl, StepError, StepWeights, Stepper, ESDIRK3, ESDIRK4,
+};
 use crate::physics::params::RingPackParams;
 use crate::physics::system::{Boundary, Observation, RingPack, StepSystem};
 
@@ -237,6 +239,8 @@ impl Simulation {
             TimeScheme::Bdf2 => Scheme::Bdf2,
             TimeScheme::BackwardEuler => Scheme::BackwardEuler,
             TimeScheme::TrBdf2 => Scheme::TrBdf2,
+            TimeScheme::Esdirk3 => Scheme::Esdirk(&ESDIRK3),
+            TimeScheme::Esdirk4 => Scheme::Esdirk(&ESDIRK4),
         };
         Self {
             pack,
