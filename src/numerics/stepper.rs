@@ -996,12 +996,7 @@ impl Stepper {
                 e.clear();
                 e.resize(n, 0.0);
                 for j in 0..s {
-                    let b = if j == s - 1 {
-                        tab.gamma
-                    } else {
-                        tab.a[s - 1][j]
-                    };
-                    let d = h * (b - tab.b_hat[j]);
+                    let d = h * (tab.coefficient(s - 1, j) - tab.b_hat[j]);
                     let f = if j == 0 { flux } else { &self.rk_f[j] };
                     for (v, fj) in e.iter_mut().zip(f) {
                         *v += d * fj;
