@@ -5,8 +5,10 @@
 //!
 //! What is shown here: BDF2 with error control is far closer to the reference than
 //! backward Euler at the input interval (the scheme before issue 5), a tighter tolerance
-//! brings every measure closer, TR-BDF2 is closer than BDF2 at the same tolerance, and the
-//! default (TR-BDF2 at a local error of 1e-6, 1e-5 for the flank cell pressures) meets the full criteria (lift 0.5 µm, twist
+//! brings every measure closer, TR-BDF2 is closer than BDF2 at the same tolerance and
+//! ESDIRK4 closer than TR-BDF2 on lift, twist and oil, and the default (ESDIRK4 at a
+//! local error of 3e-6, 3e-5
+//! for the flank cell pressures) meets the full criteria (lift 0.5 µm, twist
 //! 1 % of its range, pressures 1 % of their peak, blowby and oil 1 %). The hardest event is
 //! the oil control ring's bounce after firing TDC; see BENCHMARKS.md "Accuracy".
 
@@ -58,6 +60,7 @@ fn error_control_converges_towards_the_reference() {
         ),
         ("BDF2, tolerance 1e-4", with(TimeScheme::Bdf2, 1e-4)),
         ("TR-BDF2, tolerance 1e-4", with(TimeScheme::TrBdf2, 1e-4)),
+        ("ESDIRK4, tolerance 1e-4", with(TimeScheme::Esdirk4, 1e-4)),
     ];
     let mut acc = Vec::new();
     for (name, solver) in &cases {
@@ -71,7 +74,7 @@ fn error_control_converges_towards_the_reference() {
         );
         acc.push(a);
     }
-    let (be, bdf2, bdf2_tight, tr_bdf2) = (acc[0], acc[1], acc[2], acc[3]);
+    let (be, bdf2, bdf2_tight, tr_bdf2, esdirk4) = (acc[0], acc[1], acc[2], acc[3], acc[4]);
     // BDF2 with error control beats backward Euler on every measure
     for (what, d, b) in [
         ("lift", bdf2.lift_m, be.lift_m),
@@ -97,6 +100,19 @@ fn error_control_converges_towards_the_reference() {
         ("BDF2 1e-4", &bdf2_tight),
         &["lift", "twist", "pressure", "oil"],
     );
+    // and the fourth-order ESDIRK4 closer than TR-BDF2 on the ring motion and the oil,
+    // with a third of its steps (the step follows its embedded third-order estimate, the
+    // result is fourth order); the pressures are as close (0.06 against 0.05 % of their
+    // peak at 8 cells)
+    closer(
+        ("ESDIRK4 1e-4", &esdirk4),
+        ("TR-BDF2 1e-4", &tr_bdf2),
+        &["lift", "twist", "oil"],
+    );
+    assert!(
+        esdirk4.pressure_of_peak < 2.0 * tr_bdf2.pressure_of_peak,
+        "{esdirk4:?} against {tr_bdf2:?}"
+    );
     assert!(bdf2.blowby <= Limits::ISSUE_5.blowby, "{bdf2:?}");
 }
 
@@ -116,7 +132,7 @@ fn closer(better: (&str, &Accuracy), worse: (&str, &Accuracy), measures: &[&str]
     }
 }
 
-/// The full criteria of issue 5 for the default settings (TR-BDF2, local error 1e-6), on
+/// The full criteria of issue 5 for the default settings (ESDIRK4, local error 3e-6), on
 /// the first cycle at 8 cells. At 10 and 40 cells the same settings meet them too, at 40
 /// cells on the second cycle as well (`ringpack bench --cells 40 --warmup 1 --accuracy`,
 /// BENCHMARKS.md).
