@@ -7,10 +7,10 @@
 //! backward Euler at the input interval (the scheme before issue 5), a tighter tolerance
 //! brings every measure closer, TR-BDF2 is closer than BDF2 at the same tolerance and
 //! ESDIRK4 closer than TR-BDF2 on lift, twist and oil, and the default (ESDIRK4 at a
-//! local error of 3e-6, 3e-5
-//! for the flank cell pressures) meets the full criteria (lift 0.5 µm, twist
-//! 1 % of its range, pressures 1 % of their peak, blowby and oil 1 %). The hardest event is
-//! the oil control ring's bounce after firing TDC; see BENCHMARKS.md "Accuracy".
+//! local error of 3e-6, 3e-5 for the flank cell pressures) meets the full criteria (lift
+//! 0.5 µm, twist 1 % of its range, pressures 1 % of their peak, blowby and oil 1 %). The
+//! hardest event is the oil control ring's bounce after firing TDC; see BENCHMARKS.md
+//! "Accuracy".
 
 use std::path::Path;
 
