@@ -1301,26 +1301,29 @@ mod tests {
         }
     }
 
+    /// Error at t = 5 of `y' = -(y - sin t)`, `y(0) = 0`, with error control at `tol`, and
+    /// the accepted steps; asserts that the error is at most the sum of the local errors
+    /// allowed.
+    fn controlled_error(scheme: Scheme, tol: f64) -> (f64, f64) {
+        let exact = 0.5 * (5f64.sin() - 5f64.cos() + (-5f64).exp());
+        let mut st = stepper(scheme, 1.0, Some(tol));
+        st.dt_next = 1e-3;
+        let mut sys = Linear::relax(1.0);
+        let mut y = [0.0, 0.0];
+        st.advance(&mut sys, &mut y, 0.0, 5.0, f64::sin, |_, _, _, _| {})
+            .unwrap();
+        let err = (y[0] - exact).abs();
+        assert!(
+            err < st.stats.accepted as f64 * tol,
+            "{scheme:?} tol {tol}: {err} {:?}",
+            st.stats
+        );
+        (err, st.stats.accepted as f64)
+    }
+
     fn error_control_case(scheme: Scheme) {
-        let exact = |t: f64| 0.5 * (t.sin() - t.cos() + (-t).exp());
-        let run = |tol: f64| {
-            let mut st = stepper(scheme, 1.0, Some(tol));
-            st.dt_next = 1e-3;
-            let mut sys = Linear::relax(1.0);
-            let mut y = [0.0, 0.0];
-            st.advance(&mut sys, &mut y, 0.0, 5.0, f64::sin, |_, _, _, _| {})
-                .unwrap();
-            let err = (y[0] - exact(5.0)).abs();
-            // the global error is at most the sum of the local errors allowed
-            assert!(
-                err < st.stats.accepted as f64 * tol,
-                "{scheme:?} tol {tol}: {err} {:?}",
-                st.stats
-            );
-            (err, st.stats.accepted as f64)
-        };
-        let (e4, n4) = run(1e-4);
-        let (e6, n6) = run(1e-6);
+        let (e4, n4) = controlled_error(scheme, 1e-4);
+        let (e6, n6) = controlled_error(scheme, 1e-6);
         // steps h ~ tol^(1/3), global error ~ h^2 ~ tol^(2/3): 100x tighter gives 21.5x
         // smaller errors with 4.6x more steps
         assert!(
@@ -1420,27 +1423,11 @@ mod tests {
 
     #[test]
     fn esdirk_error_control_bounds_the_error() {
-        let exact = |t: f64| 0.5 * (t.sin() - t.cos() + (-t).exp());
         for tab in [&ESDIRK3, &ESDIRK4] {
-            let run = |tol: f64| {
-                let mut st = stepper(Scheme::Esdirk(tab), 1.0, Some(tol));
-                st.dt_next = 1e-3;
-                let mut sys = Linear::relax(1.0);
-                let mut y = [0.0, 0.0];
-                st.advance(&mut sys, &mut y, 0.0, 5.0, f64::sin, |_, _, _, _| {})
-                    .unwrap();
-                let err = (y[0] - exact(5.0)).abs();
-                assert!(
-                    err < st.stats.accepted as f64 * tol,
-                    "{} tol {tol}: {err} {:?}",
-                    tab.name,
-                    st.stats
-                );
-                st.stats.accepted as f64
-            };
+            let steps = |tol: f64| controlled_error(Scheme::Esdirk(tab), tol).1;
             // the step follows the embedded order p: h ~ tol^(1/(p+1)) (tolerances tight
             // enough that the largest step does not limit)
-            let ratio = run(1e-10) / run(1e-6);
+            let ratio = steps(1e-10) / steps(1e-6);
             let expected = 1e4f64.powf(1.0 / (tab.embedded_order as f64 + 1.0));
             assert!(
                 (ratio / expected - 1.0).abs() < 0.35,

@@ -180,19 +180,10 @@ impl Layout {
     /// The group an index belongs to, for diagnostics: [`Self::describe`] without the
     /// cell number ("ring 3 upper flank pressure").
     pub fn group(&self, index: usize) -> String {
-        let block = self.ring_block();
-        let local = index % block;
-        if index < self.n_rings * block && local >= RING_HEAD {
-            let c = (local - RING_HEAD) / 2;
-            let side = if c < self.cells { "upper" } else { "lower" };
-            let what = if (local - RING_HEAD).is_multiple_of(2) {
-                "pressure"
-            } else {
-                "oil fraction"
-            };
-            return format!("ring {} {side} flank {what}", index / block + 1);
+        match self.flank_unknown(index) {
+            Some((ring, side, _, what)) => format!("ring {} {side} flank {what}", ring + 1),
+            None => self.describe(index),
         }
-        self.describe(index)
     }
 
     /// Which kind of unknown an index is, for diagnostics.
@@ -204,31 +195,36 @@ impl Layout {
                 self.region_name(index - self.n_rings * block)
             );
         }
-        let ring = index / block;
-        let local = index % block;
-        match local {
-            0 => format!("ring {} lift", ring + 1),
-            1 => format!("ring {} twist", ring + 1),
-            2 => format!("ring {} lift rate", ring + 1),
-            3 => format!("ring {} twist rate", ring + 1),
-            4 => format!("ring {} groove oil volume", ring + 1),
-            _ => {
-                let c = (local - RING_HEAD) / 2;
-                let side = if c < self.cells { "upper" } else { "lower" };
-                let what = if (local - RING_HEAD).is_multiple_of(2) {
-                    "pressure"
-                } else {
-                    "oil fraction"
-                };
-                format!(
-                    "ring {} {} flank cell {} {}",
-                    ring + 1,
-                    side,
-                    c % self.cells,
-                    what
-                )
-            }
+        if let Some((ring, side, cell, what)) = self.flank_unknown(index) {
+            return format!("ring {} {side} flank cell {cell} {what}", ring + 1);
         }
+        let ring = index / block;
+        let what = match index % block {
+            0 => "lift",
+            1 => "twist",
+            2 => "lift rate",
+            3 => "twist rate",
+            _ => "groove oil volume",
+        };
+        format!("ring {} {what}", ring + 1)
+    }
+
+    /// Ring, flank side, cell and quantity of a flank control volume's unknown, `None` for
+    /// the other unknowns.
+    fn flank_unknown(&self, index: usize) -> Option<(usize, &'static str, usize, &'static str)> {
+        let block = self.ring_block();
+        let local = index % block;
+        if index >= self.n_rings * block || local < RING_HEAD {
+            return None;
+        }
+        let c = (local - RING_HEAD) / 2;
+        let side = if c < self.cells { "upper" } else { "lower" };
+        let what = if (local - RING_HEAD).is_multiple_of(2) {
+            "pressure"
+        } else {
+            "oil fraction"
+        };
+        Some((index / block, side, c % self.cells, what))
     }
 }
 
@@ -268,6 +264,8 @@ mod tests {
     fn groups_drop_only_the_cell_number() {
         let l = Layout::new(3, 7);
         assert_eq!(l.group(l.twist(2)), "ring 3 twist");
+        assert_eq!(l.describe(l.twist_rate(0)), "ring 1 twist rate");
+        assert_eq!(l.describe(l.groove_oil(1)), "ring 2 groove oil volume");
         assert_eq!(l.group(l.region(1)), l.describe(l.region(1)));
         for cell in [0, 6] {
             assert_eq!(
