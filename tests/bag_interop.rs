@@ -58,10 +58,6 @@ fn ok<T, E: std::fmt::Debug>(what: &str, r: Result<T, E>) -> T {
     }
 }
 
-fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// The messages of one topic of a bag, decoded, checked for type and publish time.
 fn decode<M: RosMessage + DeserializeOwned + ringpack::ros::bag::Stamped>(
     bag: &[BagMessage],
@@ -96,43 +92,17 @@ fn json<T: Serialize>(v: &T) -> serde_json::Value {
 
 /// Runs the Python readers on `expected` (written to `dir/expected.json`).
 fn python_check(dir: &Path, expected: &serde_json::Value) {
-    let skip = std::env::var("RINGPACK_SKIP_PY_INTEROP").is_ok_and(|v| v == "1");
     let path = dir.join("expected.json");
     ok(
         "write expected.json",
         std::fs::write(&path, ok("json", serde_json::to_string(expected))),
     );
-    let python = std::env::var("RINGPACK_PYTHON").unwrap_or_else(|_| "python3".into());
-    let output = Command::new(&python)
-        .arg(repo_root().join("tests/interop/bag_check.py"))
-        .arg("--msg-dir")
-        .arg(repo_root().join("msg/msg"))
-        .arg("--expected")
-        .arg(&path)
-        .output();
-    let output = match output {
-        Ok(o) => o,
-        Err(e) if skip => {
-            eprintln!("SKIPPED (RINGPACK_SKIP_PY_INTEROP=1): cannot run {python}: {e}");
-            return;
-        }
-        Err(e) => panic!(
-            "cannot run `{python}` for the bag interop check: {e}. Install Python 3 and \
-             `python3 -m pip install -r tests/requirements.txt`, or set \
-             RINGPACK_SKIP_PY_INTEROP=1 to skip."
-        ),
-    };
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    match output.status.code() {
-        Some(0) => eprintln!("{stdout}"),
-        Some(3) if skip => eprintln!("SKIPPED (RINGPACK_SKIP_PY_INTEROP=1): {stderr}"),
-        Some(3) => panic!(
-            "the bag interop check needs the Python packages of tests/requirements.txt: \
-             {stderr}\nInstall them with `python3 -m pip install -r tests/requirements.txt`, \
-             or set RINGPACK_SKIP_PY_INTEROP=1 to skip."
-        ),
-        _ => panic!("the Python readers disagree with the recording:\n{stdout}\n{stderr}"),
+    if let Some(stdout) = common::python_check(
+        "bag_check.py",
+        &["--expected".as_ref(), path.as_os_str()],
+        "the Python readers disagree with the recording",
+    ) {
+        eprintln!("{stdout}");
     }
 }
 

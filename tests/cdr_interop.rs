@@ -11,7 +11,8 @@
 //! FAILS, unless `RINGPACK_SKIP_PY_INTEROP=1` is set. `RINGPACK_PYTHON` picks the interpreter.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+mod common;
 
 use ringpack::ros::cdr::{from_wire, to_wire};
 use ringpack::ros::msgs::builtin_interfaces::Time;
@@ -281,10 +282,6 @@ fn cases() -> Vec<Case> {
     ]
 }
 
-fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn write_cases(dir: &Path, cases: &[Case]) {
     if let Err(e) = std::fs::create_dir_all(dir) {
         panic!("cannot create {}: {e}", dir.display());
@@ -321,49 +318,18 @@ fn wire_bytes_have_the_cdr_le_encapsulation_header() {
 
 #[test]
 fn rust_types_match_rosbags_on_the_msg_files() {
-    let skip = std::env::var("RINGPACK_SKIP_PY_INTEROP").is_ok_and(|v| v == "1");
     let cases = cases();
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
         .join(format!("cdr_interop-{}", std::process::id()));
     write_cases(&dir, &cases);
-
-    let python = std::env::var("RINGPACK_PYTHON").unwrap_or_else(|_| "python3".into());
-    let script = repo_root().join("tests/interop/cdr_check.py");
-    let output = Command::new(&python)
-        .arg(&script)
-        .arg("--msg-dir")
-        .arg(repo_root().join("msg/msg"))
-        .arg("--cases")
-        .arg(&dir)
-        .output();
-    let output = match output {
-        Ok(o) => o,
-        Err(e) if skip => {
-            eprintln!("SKIPPED (RINGPACK_SKIP_PY_INTEROP=1): cannot run {python}: {e}");
-            return;
-        }
-        Err(e) => panic!(
-            "cannot run `{python}` for the CDR interop check: {e}. Install Python 3 and \
-             `python3 -m pip install rosbags`, or set RINGPACK_SKIP_PY_INTEROP=1 to skip."
-        ),
-    };
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    match output.status.code() {
-        Some(0) => {}
-        Some(3) if skip => {
-            eprintln!("SKIPPED (RINGPACK_SKIP_PY_INTEROP=1): {stderr}");
-            return;
-        }
-        Some(3) => panic!(
-            "the CDR interop check needs the Python package rosbags: {stderr}\n\
-             Install it with `python3 -m pip install rosbags`, or set \
-             RINGPACK_SKIP_PY_INTEROP=1 to skip."
-        ),
-        _ => panic!(
-            "Rust message types and msg/msg/*.msg disagree (checked with rosbags):\n\
-             {stdout}\n{stderr}"
-        ),
+    if common::python_check(
+        "cdr_check.py",
+        &["--cases".as_ref(), dir.as_os_str()],
+        "Rust message types and msg/msg/*.msg disagree (checked with rosbags)",
+    )
+    .is_none()
+    {
+        return;
     }
 
     // The other direction: rosbags' bytes decode to the samples in Rust.

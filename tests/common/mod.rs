@@ -1,5 +1,5 @@
 //! Shared helpers of the node tests: the test configuration (HD baseline at 6 cells), unique
-//! DDS domain ids, and comparisons.
+//! DDS domain ids, comparisons, and the runner of the Python interop checks.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -77,4 +77,49 @@ pub fn max_rel_diff<T: serde::Serialize>(a: &T, b: &T) -> Option<f64> {
     let b = serde_json::to_value(b).ok()?;
     let mut m = 0.0;
     walk(&a, &b, &mut m).then_some(m)
+}
+
+/// The repository's root directory.
+pub fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Run the Python interop check `tests/interop/SCRIPT` with `--msg-dir msg/msg` and
+/// `args`, with `RINGPACK_PYTHON` (default `python3`). Returns its stdout if it exits with
+/// 0. If it cannot run (no Python, or exit code 3: a package of `tests/requirements.txt`
+/// is missing): `None` with `RINGPACK_SKIP_PY_INTEROP=1`, else a panic saying how to
+/// install them. Any other exit is a failed check: a panic with `disagree`, stdout and
+/// stderr.
+pub fn python_check(script: &str, args: &[&std::ffi::OsStr], disagree: &str) -> Option<String> {
+    let skip = std::env::var("RINGPACK_SKIP_PY_INTEROP").is_ok_and(|v| v == "1");
+    let python = std::env::var("RINGPACK_PYTHON").unwrap_or_else(|_| "python3".into());
+    let output = std::process::Command::new(&python)
+        .arg(repo_root().join("tests/interop").join(script))
+        .arg("--msg-dir")
+        .arg(repo_root().join("msg/msg"))
+        .args(args)
+        .output();
+    let install = "Install Python 3 and `python3 -m pip install -r tests/requirements.txt`, \
+                   or set RINGPACK_SKIP_PY_INTEROP=1 to skip.";
+    let output = match output {
+        Ok(o) => o,
+        Err(e) if skip => {
+            eprintln!("SKIPPED (RINGPACK_SKIP_PY_INTEROP=1): cannot run {python}: {e}");
+            return None;
+        }
+        Err(e) => panic!("cannot run `{python}` for {script}: {e}. {install}"),
+    };
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    match output.status.code() {
+        Some(0) => Some(stdout),
+        Some(3) if skip => {
+            eprintln!("SKIPPED (RINGPACK_SKIP_PY_INTEROP=1): {stderr}");
+            None
+        }
+        Some(3) => panic!(
+            "{script} needs the Python packages of tests/requirements.txt: {stderr}\n{install}"
+        ),
+        _ => panic!("{disagree}:\n{stdout}\n{stderr}"),
+    }
 }
