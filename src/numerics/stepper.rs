@@ -403,6 +403,19 @@ fn evaluate_flux<P: StepProblem>(
     sys.eval(y, out, &mut NoJacobian)
 }
 
+/// The largest scaled local error `|e_i| / max(scale_i, |y_i|)` and the unknown where it
+/// is (NaN entries do not count).
+fn worst_scaled(e: impl Iterator<Item = f64>, y: &[f64], scales: &[f64]) -> (f64, usize) {
+    let (mut worst, mut at) = (0.0f64, 0);
+    for (i, ((e, y), s)) in e.zip(y).zip(scales).enumerate() {
+        let d = (e / s.max(y.abs())).abs();
+        if d > worst {
+            (worst, at) = (d, i);
+        }
+    }
+    (worst, at)
+}
+
 /// States the history keeps: enough for the cubic through the last four.
 const KEPT_STATES: usize = 4;
 
@@ -593,20 +606,19 @@ impl Stepper {
                         // local error estimate (Milne): predictor of the same order,
                         // filtered through the step's Newton matrix so that stiff
                         // components (which relax within the step) do not count
-                        let err = match (c.tolerance, a.error_factor) {
-                            (Some(tol), _) if matches!(self.scheme, Scheme::Esdirk(_)) => {
-                                a.error.map(|(e, i)| (e / tol, i))
-                            }
-                            (Some(tol), Some(k)) => {
+                        let err = match (c.tolerance, a.error, a.error_factor) {
+                            // ESDIRK: the attempt estimated its error itself
+                            (Some(tol), Some((e, i)), _) => Some((e / tol, i)),
+                            (Some(tol), None, Some(k)) => {
                                 sys.error_scales(&self.y_new, &mut self.err_scales);
-                                let (mut worst, mut at) = (0.0f64, 0);
-                                for i in 0..n {
-                                    let w = self.err_scales[i].max(self.y_new[i].abs());
-                                    let d = (k * (self.y_new[i] - self.y_pred[i]) / w).abs();
-                                    if d > worst {
-                                        (worst, at) = (d, i);
-                                    }
-                                }
+                                let (worst, at) = worst_scaled(
+                                    self.y_new
+                                        .iter()
+                                        .zip(&self.y_pred)
+                                        .map(|(a, b)| k * (a - b)),
+                                    &self.y_new,
+                                    &self.err_scales,
+                                );
                                 if worst > tol {
                                     // before rejecting: the stiff part may be what is large
                                     self.filtered_error(sys, k).map(|(w, i)| (w / tol, i))
@@ -1005,15 +1017,9 @@ impl Stepper {
                 // e = S(y) - S(y_hat) = -(h sum (b - b_hat) F): the sign does not matter
                 let ok = self.newton.solve_with_last_jacobian(&mut e).is_ok();
                 sys.error_scales(&self.y_new, &mut self.err_scales);
-                let (mut worst, mut at) = (0.0f64, 0);
-                for (i, (v, sc)) in e.iter().zip(&self.err_scales).enumerate() {
-                    let d = (v / sc.max(self.y_new[i].abs())).abs();
-                    if d > worst {
-                        (worst, at) = (d, i);
-                    }
-                }
+                let worst = worst_scaled(e.iter().copied(), &self.y_new, &self.err_scales);
                 self.err_vec = e;
-                ok.then_some((worst, at))
+                ok.then_some(worst)
             }
             None => None,
         };
@@ -1074,16 +1080,9 @@ impl Stepper {
             *v = s - *v;
         }
         let ok = self.newton.solve_with_last_jacobian(&mut e).is_ok();
-        let (mut worst, mut at) = (0.0f64, 0);
-        for i in 0..n {
-            let w = self.err_scales[i].max(self.y_new[i].abs());
-            let d = (k * e[i] / w).abs();
-            if d > worst {
-                (worst, at) = (d, i);
-            }
-        }
+        let worst = worst_scaled(e.iter().map(|v| k * v), &self.y_new, &self.err_scales);
         self.err_vec = e;
-        ok.then_some((worst, at))
+        ok.then_some(worst)
     }
 
     /// Factor turning `y - y_pred` into the local error of a step of `h` from `t` (the
