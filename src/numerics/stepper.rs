@@ -476,7 +476,8 @@ pub struct Stepper {
     y_stage: Vec<f64>,
     storage_stage: Vec<f64>,
     hist_stage: Vec<f64>,
-    /// ESDIRK: per stage (the first, explicit one unused) its state, flux and history.
+    /// ESDIRK: per stage its state, flux and history (the first stage is the start: only
+    /// its flux is kept here).
     rk_y: Vec<Vec<f64>>,
     rk_f: Vec<Vec<f64>>,
     rk_hist: Vec<Vec<f64>>,
@@ -911,33 +912,20 @@ impl Stepper {
         t_end: f64,
         input_at: &impl Fn(f64) -> P::Input,
     ) -> Result<Attempt, NewtonError> {
-        let Some(flux) = self.flux.take() else {
+        let h = t_end - t;
+        let w = tab.gamma * h;
+        let s = tab.stages();
+        for v in [&mut self.rk_y, &mut self.rk_f, &mut self.rk_hist] {
+            v.resize_with(s, Vec::new);
+        }
+        // F_0, the fluxes at the start
+        let Some(flux) = self.flux.as_ref() else {
             return Err(NewtonError::Eval(
                 "ESDIRK step without the fluxes at its start".into(),
             ));
         };
-        let result = self.esdirk_stages(sys, tab, &flux, t, t_end, input_at);
-        self.flux = Some(flux);
-        result
-    }
-
-    /// [`Self::try_esdirk`] with the start fluxes lent out.
-    fn esdirk_stages<P: StepProblem>(
-        &mut self,
-        sys: &mut P,
-        tab: &'static Esdirk,
-        flux: &[f64],
-        t: f64,
-        t_end: f64,
-        input_at: &impl Fn(f64) -> P::Input,
-    ) -> Result<Attempt, NewtonError> {
-        let h = t_end - t;
-        let w = tab.gamma * h;
-        let s = tab.stages();
+        self.rk_f[0].clone_from(flux);
         let n = flux.len();
-        for v in [&mut self.rk_y, &mut self.rk_f, &mut self.rk_hist] {
-            v.resize_with(s, Vec::new);
-        }
         let hn = self.history.len();
         let mut iterations = 0;
         for i in 1..s {
@@ -948,8 +936,7 @@ impl Stepper {
             for j in 0..i {
                 let a = h * tab.a[i][j];
                 if a != 0.0 {
-                    let f = if j == 0 { flux } else { &self.rk_f[j] };
-                    for (v, fj) in hist.iter_mut().zip(f) {
+                    for (v, fj) in hist.iter_mut().zip(&self.rk_f[j]) {
                         *v -= a * fj;
                     }
                 }
@@ -1009,8 +996,7 @@ impl Stepper {
                 e.resize(n, 0.0);
                 for j in 0..s {
                     let d = h * (tab.coefficient(s - 1, j) - tab.b_hat[j]);
-                    let f = if j == 0 { flux } else { &self.rk_f[j] };
-                    for (v, fj) in e.iter_mut().zip(f) {
+                    for (v, fj) in e.iter_mut().zip(&self.rk_f[j]) {
                         *v += d * fj;
                     }
                 }

@@ -306,9 +306,9 @@ impl Accuracy {
 }
 
 /// The reference settings for `solver`: the same model resolution, BDF2 with a local
-/// error tolerance of 1e-7 on every unknown, steps of at most 0.05 deg, Newton to 1e-11. (At 1e-6 the
-/// reference itself was 1.25 % of the twist range from one at 1e-7, above the 1 %
-/// criterion; BENCHMARKS.md, "Accuracy".)
+/// error tolerance of 1e-7 on every unknown, steps of at most 0.05 deg, Newton to 1e-11.
+/// (At 1e-6 the reference itself was 1.25 % of the twist range from one at 1e-7, above
+/// the 1 % criterion; BENCHMARKS.md, "Accuracy".)
 pub fn reference_solver(solver: &SolverParams) -> SolverParams {
     SolverParams {
         max_step_deg: 0.05,
