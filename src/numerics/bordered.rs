@@ -43,8 +43,9 @@ struct Band {
     ldab: usize,
     /// Offset of the band storage (`ldab * n` values) in the flat value array.
     ab: usize,
-    /// Offset of `B` restricted to `bcols` (column-major `n x bcols.len()`, becomes `W` in
-    /// place).
+    /// Offset of `B` restricted to `bcols` (becomes `W` in place): [`LANES`] columns at a
+    /// time, row-interleaved (column `k` of group `g`, row `i` at `(g n + i) LANES + k`;
+    /// the last group padded with zero columns).
     w: usize,
     /// Offset of the non-zero entries of `C` (row by row, see `c_ptr`).
     c: usize,
@@ -53,8 +54,9 @@ struct Band {
     inv_diag: Vec<f64>,
     /// Border columns that are non-zero in this band's rows.
     bcols: Vec<usize>,
-    /// First local row where each border column is non-zero.
-    bfirst: Vec<usize>,
+    /// Per group of [`LANES`] border columns, the first local row where one of them is
+    /// non-zero.
+    gfirst: Vec<usize>,
     /// Border rows that are non-zero in `C`.
     crows: Vec<usize>,
     /// Entries of border row `crows[k]` are `c_ptr[k]..c_ptr[k + 1]` (relative to `c`).
@@ -144,56 +146,72 @@ impl Band {
         Ok(())
     }
 
-    /// Solve `A X = B` in place with the factors in `ab` for the columns of `cols`
-    /// (column-major, `n` rows each, `first.len()` columns); column `k` must be zero above
-    /// row `first[k]` (its forward sweep starts where it can first be non-zero). The
-    /// columns are swept together, row by row: each column is a chain of dependent
-    /// updates, and interleaving them lets the processor overlap the chains.
-    fn solve(&self, ab: &[f64], cols: &mut [f64], first: &[usize]) {
+    /// Number of [`LANES`]-wide column groups of `W`.
+    fn groups(&self) -> usize {
+        self.bcols.len().div_ceil(LANES)
+    }
+
+    /// Length of `W` in the value array.
+    fn w_len(&self) -> usize {
+        self.groups() * self.n * LANES
+    }
+
+    /// Solve `A x = b` in place with the factors in `ab`.
+    fn solve(&self, ab: &[f64], x: &mut [f64]) {
+        let (x, []) = x.as_chunks_mut::<1>() else {
+            unreachable!("chunks of one")
+        };
         match (self.kl, self.ku) {
-            (3, 3) => self.solve_k::<3, 6>(ab, cols, first),
-            _ => self.solve_k::<0, 0>(ab, cols, first),
+            (3, 3) => self.solve_k::<1, 3, 6>(ab, x, 0),
+            _ => self.solve_k::<1, 0, 0>(ab, x, 0),
         }
     }
 
-    /// [`Self::solve`] with the inner loops unrolled for `kl == KL` and `kl + ku == KV`
-    /// (`0, 0`: any bandwidths, not unrolled).
-    fn solve_k<const KL: usize, const KV: usize>(
+    /// Solve `A X = B` in place for one group of [`LANES`] columns stored row-interleaved
+    /// (`x[i]` is row `i` of all of them); every column must be zero above row `first`
+    /// (the forward sweep starts there).
+    fn solve_lanes(&self, ab: &[f64], x: &mut [[f64; LANES]], first: usize) {
+        match (self.kl, self.ku) {
+            (3, 3) => self.solve_k::<LANES, 3, 6>(ab, x, first),
+            _ => self.solve_k::<LANES, 0, 0>(ab, x, first),
+        }
+    }
+
+    /// The band sweeps for `L` right-hand sides stored row-interleaved, with the inner
+    /// loops unrolled for `kl == KL` and `kl + ku == KV` (`0, 0`: any bandwidths, not
+    /// unrolled). Each row's update of the `L` sides is one short vector operation; the
+    /// sweeps themselves are chains of dependent rows.
+    fn solve_k<const L: usize, const KL: usize, const KV: usize>(
         &self,
         ab: &[f64],
-        cols: &mut [f64],
-        first: &[usize],
+        x: &mut [[f64; L]],
+        first: usize,
     ) {
         let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
         let kv = ku + kl;
-        let start = first.iter().min().map_or(0, |f| f.saturating_sub(kl));
-        // forward: apply row interchanges and L; rows j..=j+kl of a column are zero for
-        // j + kl < first, so the interchange and the update are no-ops there
-        for j in start..n {
+        // forward: apply row interchanges and L; rows j..=j+kl are zero for j + kl < first,
+        // so the interchange and the update are no-ops there
+        for j in first.saturating_sub(kl)..n {
             let p = self.piv[j];
+            if p != j {
+                x.swap(j, p);
+            }
+            let xj = x[j];
             let base = j * ldab + kv + 1;
-            for (x, &f) in cols.chunks_exact_mut(n).zip(first) {
-                if j + kl < f {
-                    continue;
-                }
-                if p != j {
-                    x.swap(j, p);
-                }
-                let xj = x[j];
-                if xj == 0.0 {
-                    continue;
-                }
-                if KL > 0 && j + KL < n {
-                    let l: &[f64; KL] = ab[base..base + KL].try_into().expect("length KL");
-                    let xs: &mut [f64; KL] =
-                        (&mut x[j + 1..j + 1 + KL]).try_into().expect("length KL");
-                    for i in 0..KL {
-                        xs[i] -= l[i] * xj;
+            if KL > 0 && j + KL < n {
+                let l: &[f64; KL] = ab[base..base + KL].try_into().expect("length KL");
+                let xs: &mut [[f64; L]; KL] =
+                    (&mut x[j + 1..j + 1 + KL]).try_into().expect("length KL");
+                for i in 0..KL {
+                    for k in 0..L {
+                        xs[i][k] -= l[i] * xj[k];
                     }
-                } else {
-                    let km = kl.min(n - 1 - j);
-                    for (xi, li) in x[j + 1..=j + km].iter_mut().zip(&ab[base..base + km]) {
-                        *xi -= li * xj;
+                }
+            } else {
+                let km = kl.min(n - 1 - j);
+                for (xi, li) in x[j + 1..=j + km].iter_mut().zip(&ab[base..base + km]) {
+                    for k in 0..L {
+                        xi[k] -= li * xj[k];
                     }
                 }
             }
@@ -203,28 +221,75 @@ impl Band {
         for j in (0..n).rev() {
             let dj = j * ldab + kv;
             let inv = self.inv_diag[j];
-            for x in cols.chunks_exact_mut(n) {
-                let xj = x[j] * inv;
-                x[j] = xj;
-                if xj == 0.0 {
-                    continue;
-                }
-                if KV > 0 && j >= KV {
-                    let u: &[f64; KV] = ab[dj - KV..dj].try_into().expect("length KV");
-                    let xs: &mut [f64; KV] = (&mut x[j - KV..j]).try_into().expect("length KV");
-                    for i in 0..KV {
-                        xs[i] -= u[i] * xj;
+            let mut xj = x[j];
+            for v in &mut xj {
+                *v *= inv;
+            }
+            x[j] = xj;
+            if KV > 0 && j >= KV {
+                let u: &[f64; KV] = ab[dj - KV..dj].try_into().expect("length KV");
+                let xs: &mut [[f64; L]; KV] = (&mut x[j - KV..j]).try_into().expect("length KV");
+                for i in 0..KV {
+                    for k in 0..L {
+                        xs[i][k] -= u[i] * xj[k];
                     }
-                } else {
-                    let top = j.saturating_sub(kv);
-                    for (xi, ui) in x[top..j].iter_mut().zip(&ab[dj - (j - top)..dj]) {
-                        *xi -= ui * xj;
+                }
+            } else {
+                let top = j.saturating_sub(kv);
+                for (xi, ui) in x[top..j].iter_mut().zip(&ab[dj - (j - top)..dj]) {
+                    for k in 0..L {
+                        xi[k] -= ui * xj[k];
                     }
                 }
             }
         }
     }
 }
+
+/// The forward and backward sweeps of one right-hand side through every band, row by row
+/// across the bands: each band's sweep is a chain of dependent rows, and running the
+/// (independent) chains side by side lets the processor overlap them. All bands must have
+/// the same length `n > 3` and `kl = ku = 3`; `x` is the whole right-hand side.
+fn solve_flank_bands(bands: &[Band], vals: &[f64], x: &mut [f64]) {
+    const KL: usize = 3;
+    const KV: usize = 6;
+    let Some(first) = bands.first() else {
+        return;
+    };
+    let (n, ldab) = (first.n, first.ldab);
+    for j in 0..n {
+        let km = KL.min(n - 1 - j);
+        for b in bands {
+            let o = b.start + j;
+            let p = b.piv[j];
+            if p != j {
+                x.swap(o, b.start + p);
+            }
+            let xj = x[o];
+            let l = &vals[b.ab + j * ldab + KV + 1..][..km];
+            for (xi, li) in x[o + 1..=o + km].iter_mut().zip(l) {
+                *xi -= li * xj;
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        let top = j.min(KV);
+        for b in bands {
+            let o = b.start + j;
+            let xj = x[o] * b.inv_diag[j];
+            x[o] = xj;
+            let dj = b.ab + j * ldab + KV;
+            let u = &vals[dj - top..dj];
+            for (xi, ui) in x[o - top..o].iter_mut().zip(u) {
+                *xi -= ui * xj;
+            }
+        }
+    }
+}
+
+/// Border columns of a band solved together (one row of a group is one vector of `LANES`
+/// values); the flank bands have three or four.
+const LANES: usize = 4;
 
 /// The bordered block-band solver.
 #[derive(Debug, Clone)]
@@ -233,6 +298,9 @@ pub struct BorderedLu {
     bands: Vec<Band>,
     /// Global index of each border unknown.
     border: Vec<usize>,
+    /// Whether every band has the flank shape (`kl = ku = 3`, the same length), so that
+    /// a right-hand side's band sweeps run together ([`solve_flank_bands`]).
+    same_flank_bands: bool,
     /// All values: per band `ab`, `W` and `C`, then `D` (row-major `m x m`) at `d`.
     vals: Vec<f64>,
     d: usize,
@@ -345,11 +413,14 @@ impl BorderedLu {
                 ldab,
                 ab: offset,
                 w: offset + ldab * len,
-                c: offset + ldab * len + len * bcols.len(),
+                c: offset + ldab * len + bcols.len().div_ceil(LANES) * len * LANES,
                 piv: vec![0; len],
                 inv_diag: vec![0.0; len],
                 bcols,
-                bfirst: first,
+                gfirst: first
+                    .chunks(LANES)
+                    .map(|g| g.iter().copied().min().unwrap_or(0))
+                    .collect(),
                 crows,
                 c_ptr,
                 c_col,
@@ -369,7 +440,7 @@ impl BorderedLu {
                 (br, usize::MAX) if br != usize::MAX => {
                     let b = &bs[br];
                     let k = b.bcols.binary_search(&border_pos[c]).unwrap_or(0);
-                    b.w + k * b.n + (r - b.start)
+                    b.w + ((k / LANES) * b.n + r - b.start) * LANES + k % LANES
                 }
                 (usize::MAX, bc) if bc != usize::MAX => {
                     let b = &bs[bc];
@@ -381,8 +452,12 @@ impl BorderedLu {
                 _ => d + border_pos[r] * m + border_pos[c],
             })
             .collect();
+        let same_flank_bands = bs
+            .iter()
+            .all(|b| b.n == bs[0].n && b.n > 3 && (b.kl, b.ku) == (3, 3));
         Ok(Self {
             n,
+            same_flank_bands,
             bands: bs,
             border,
             vals: vec![0.0; d + m * m],
@@ -418,16 +493,28 @@ impl BorderedLu {
             let n = b.n;
             let blk = &mut self.vals[b.ab..b.c + b.c_col.len()];
             let (ab, rest) = blk.split_at_mut(b.ab_len());
-            let (w, c) = rest.split_at_mut(n * b.bcols.len());
+            let (w, c) = rest.split_at_mut(b.w_len());
             b.factorise(ab)?;
-            b.solve(ab, w, &b.bfirst);
+            let (w, []) = w.as_chunks_mut::<LANES>() else {
+                unreachable!("W holds whole groups")
+            };
+            for (rows, &first) in w.chunks_exact_mut(n).zip(&b.gfirst) {
+                b.solve_lanes(ab, rows, first);
+            }
             // S -= C W on the non-zero rows of C and columns bcols
             for (ci, &r) in b.crows.iter().enumerate() {
                 let range = b.c_ptr[ci]..b.c_ptr[ci + 1];
                 let (cv, cc) = (&c[range.clone()], &b.c_col[range]);
-                for (wk, &bc) in w.chunks_exact(n).zip(&b.bcols) {
-                    let dot: f64 = cv.iter().zip(cc).map(|(v, &j)| v * wk[j]).sum();
-                    self.s[r * m + bc] -= dot;
+                for (rows, cols) in w.chunks_exact(n).zip(b.bcols.chunks(LANES)) {
+                    let mut dot = [0.0; LANES];
+                    for (v, &j) in cv.iter().zip(cc) {
+                        for (d, wk) in dot.iter_mut().zip(rows[j]) {
+                            *d += v * wk;
+                        }
+                    }
+                    for (&bc, d) in cols.iter().zip(dot) {
+                        self.s[r * m + bc] -= d;
+                    }
                 }
             }
         }
@@ -472,11 +559,19 @@ impl BorderedLu {
             self.rs[k] = x[g];
         }
         // y_b = A_b^-1 r_b; r_s -= C_b y_b
+        if self.same_flank_bands {
+            solve_flank_bands(&self.bands, &self.vals, x);
+        } else {
+            for b in &self.bands {
+                b.solve(
+                    &self.vals[b.ab..b.ab + b.ab_len()],
+                    &mut x[b.start..b.start + b.n],
+                );
+            }
+        }
         for b in &self.bands {
-            let ab = &self.vals[b.ab..b.ab + b.ab_len()];
             let c = &self.vals[b.c..b.c + b.c_col.len()];
-            let xb = &mut x[b.start..b.start + b.n];
-            b.solve(ab, xb, &[0]);
+            let xb = &x[b.start..b.start + b.n];
             for (ci, &r) in b.crows.iter().enumerate() {
                 let range = b.c_ptr[ci]..b.c_ptr[ci + 1];
                 let dot: f64 = c[range.clone()]
@@ -510,14 +605,17 @@ impl BorderedLu {
         }
         // x_b = y_b - W_b x_s
         for b in &self.bands {
-            let w = &self.vals[b.w..b.w + b.n * b.bcols.len()];
+            let (w, []) = self.vals[b.w..b.w + b.w_len()].as_chunks::<LANES>() else {
+                unreachable!("W holds whole groups")
+            };
             let xb = &mut x[b.start..b.start + b.n];
-            for (wk, &bc) in w.chunks_exact(b.n).zip(&b.bcols) {
-                let v = self.rs[bc];
-                if v != 0.0 {
-                    for (xi, wi) in xb.iter_mut().zip(wk) {
-                        *xi -= wi * v;
-                    }
+            for (rows, cols) in w.chunks_exact(b.n).zip(b.bcols.chunks(LANES)) {
+                let mut v = [0.0; LANES];
+                for (vk, &bc) in v.iter_mut().zip(cols) {
+                    *vk = self.rs[bc];
+                }
+                for (xi, wi) in xb.iter_mut().zip(rows) {
+                    *xi -= wi.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>();
                 }
             }
         }
@@ -664,6 +762,33 @@ mod tests {
         }
         border_block(30..33, &mut rng, &mut entries, &mut values);
         check(33, &bands, &entries, &values);
+    }
+
+    #[test]
+    fn more_border_columns_than_one_group_of_lanes() {
+        // six border columns touch the first band (two groups of LANES, the second
+        // padded), starting at different rows; three touch the second
+        let bands = [0..14, 14..25];
+        let mut rng = Lcg(17);
+        let (mut entries, mut values) = band_entries(&bands, &mut rng);
+        for (k, s) in (25..31).enumerate() {
+            for i in (2 * k)..14 {
+                entries.push((i, s));
+                values.push(rng.next());
+            }
+            entries.push((s, 13 - k));
+            values.push(rng.next());
+        }
+        for s in [25, 28, 30] {
+            for i in 14..25 {
+                entries.push((i, s));
+                values.push(rng.next());
+                entries.push((s, i));
+                values.push(rng.next());
+            }
+        }
+        border_block(25..31, &mut rng, &mut entries, &mut values);
+        check(31, &bands, &entries, &values);
     }
 
     #[test]

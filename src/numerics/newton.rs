@@ -193,11 +193,13 @@ pub struct Newton {
     debug: bool,
 }
 
-fn max_norm(r: &[f64], s: &[f64]) -> (f64, usize) {
+/// Max norm of the residual `r` scaled by `s_inv` (the reciprocals of the residual
+/// scales), and the row where it is.
+fn max_norm(r: &[f64], s_inv: &[f64]) -> (f64, usize) {
     let mut m = 0.0;
     let mut at = 0;
-    for (k, (&v, &sc)) in r.iter().zip(s).enumerate() {
-        let a = (v / sc).abs();
+    for (k, (&v, &si)) in r.iter().zip(s_inv).enumerate() {
+        let a = (v * si).abs();
         if a > m || a.is_nan() {
             m = a;
             at = k;
@@ -206,11 +208,12 @@ fn max_norm(r: &[f64], s: &[f64]) -> (f64, usize) {
     (m, at)
 }
 
-fn half_sq(r: &[f64], s: &[f64]) -> f64 {
+/// Half the squared 2-norm of `r` scaled by `s_inv`.
+fn half_sq(r: &[f64], s_inv: &[f64]) -> f64 {
     0.5 * r
         .iter()
-        .zip(s)
-        .map(|(v, sc)| (v / sc) * (v / sc))
+        .zip(s_inv)
+        .map(|(v, si)| (v * si) * (v * si))
         .sum::<f64>()
 }
 
@@ -307,8 +310,8 @@ impl Newton {
             self.stats.factorisation += t.elapsed();
             self.factored = true;
         }
-        for (v, s) in b.iter_mut().zip(&self.s) {
-            *v /= s;
+        for (v, si) in b.iter_mut().zip(&self.s_inv) {
+            *v *= si;
         }
         let t = Instant::now();
         lu.solve_in_place(b)?;
@@ -334,12 +337,12 @@ impl Newton {
             *i = 1.0 / s;
         }
         self.eval_with_jacobian(sys, y, false)?;
-        let mut f = half_sq(&self.r, &self.s);
+        let mut f = half_sq(&self.r, &self.s_inv);
         let tol = self.settings.tolerance;
         // whether the Jacobian in `lu` was evaluated at the current iterate
         let mut fresh = true;
         'iterations: for it in 0..self.settings.max_iterations {
-            let (norm, worst) = max_norm(&self.r, &self.s);
+            let (norm, worst) = max_norm(&self.r, &self.s_inv);
             if !norm.is_finite() {
                 return Err(NewtonError::Eval(format!(
                     "non-finite residual in row {worst}"
@@ -368,7 +371,7 @@ impl Newton {
                     self.stats.factorisation += t.elapsed();
                 }
                 for k in 0..self.dy.len() {
-                    self.dy[k] = -self.r[k] / self.s[k];
+                    self.dy[k] = -self.r[k] * self.s_inv[k];
                 }
                 let t = Instant::now();
                 lu.solve_in_place(&mut self.dy)?;
@@ -403,11 +406,11 @@ impl Newton {
                 self.stats.evaluations += 1;
                 self.stats.assembly += t.elapsed();
                 if res.is_ok() {
-                    let (trial_norm, _) = max_norm(&self.r_trial, &self.s);
+                    let (trial_norm, _) = max_norm(&self.r_trial, &self.s_inv);
                     if trial_norm.is_finite() && trial_norm <= CHORD_CONTRACTION * norm {
                         y.copy_from_slice(&self.y_trial);
                         std::mem::swap(&mut self.r, &mut self.r_trial);
-                        f = half_sq(&self.r, &self.s);
+                        f = half_sq(&self.r, &self.s_inv);
                         if !fresh {
                             self.stats.chord_iterations += 1;
                         }
@@ -445,7 +448,7 @@ impl Newton {
                     res.is_ok()
                 };
                 let f_trial = if ok {
-                    half_sq(&self.r_trial, &self.s)
+                    half_sq(&self.r_trial, &self.s_inv)
                 } else {
                     f64::INFINITY
                 };
@@ -466,7 +469,7 @@ impl Newton {
                 with_jac = false;
             }
             if !accepted {
-                let (residual, worst_row) = max_norm(&self.r, &self.s);
+                let (residual, worst_row) = max_norm(&self.r, &self.s_inv);
                 return Err(NewtonError::LineSearch {
                     residual,
                     worst_row,
@@ -480,7 +483,7 @@ impl Newton {
             }
             fresh = true;
         }
-        let (residual, worst_row) = max_norm(&self.r, &self.s);
+        let (residual, worst_row) = max_norm(&self.r, &self.s_inv);
         if residual < tol {
             return Ok(self.settings.max_iterations);
         }

@@ -142,12 +142,33 @@ fn smooth_positive(x: f64) -> (f64, f64) {
     }
 }
 
-/// Flux through a face between pressure points `d` apart, with `h_f` its clearance and
-/// `dh_l`, `dh_r` the derivatives of `h_f` with respect to the left / right cell clearance.
+/// The geometric and transport factors of a face's fluxes for pressure points `d` apart:
+/// `oil = 1 / (12 mu_oil d)` and `gas = 1 / (24 mu_gas R T d)` (m^-1 Pa^-1 s^-1 and
+/// m^-1 Pa^-1 s^-1 kg/J), so that a face costs no division.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FaceCoefficients {
+    oil: f64,
+    gas: f64,
+}
+
+impl FlankFluids {
+    fn face_coefficients(&self, d: f64) -> FaceCoefficients {
+        FaceCoefficients {
+            oil: 1.0 / (12.0 * self.oil_viscosity_pa_s * d),
+            gas: 1.0 / (24.0 * self.gas_viscosity_pa_s * self.rt_j_per_kg * d),
+        }
+    }
+}
+
+/// Flux through a face with coefficients `k` (see [`FaceCoefficients`]), with `h_f` its
+/// clearance and `dh_l`, `dh_r` the derivatives of `h_f` with respect to the left / right
+/// cell clearance. Inlined: returned through memory, the face's fields were read back
+/// before their stores had retired (a store-forwarding stall that was a third of the
+/// residual's cost).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn face_flux(
-    fluids: &FlankFluids,
-    d: f64,
+    k: &FaceCoefficients,
     pl: f64,
     phil: f64,
     pr: f64,
@@ -168,14 +189,15 @@ fn face_flux(
     let dao = kol * dsp + kor * dsn;
     let ag = kgl * sp - kgr * sn;
     let dag = kgl * dsp + kgr * dsn;
-    let h3 = h_f * h_f * h_f;
-    let co = h3 / (12.0 * fluids.oil_viscosity_pa_s * d);
-    let cg = h3 / (24.0 * fluids.gas_viscosity_pa_s * fluids.rt_j_per_kg * d);
+    let h2 = h_f * h_f;
+    let co = h2 * h_f * k.oil;
+    let cg = h2 * h_f * k.gas;
     let sum = pl + pr;
     let oil = co * ao;
     let gas = cg * ag * sum;
-    let doil_dh = 3.0 * oil / h_f;
-    let dgas_dh = 3.0 * gas / h_f;
+    // d/dh of h^3 c is 3 h^2 c
+    let doil_dh = 3.0 * h2 * k.oil * ao;
+    let dgas_dh = 3.0 * h2 * k.gas * ag * sum;
     let d_oil = [
         co * dao,
         co * dkol * sp,
@@ -253,17 +275,19 @@ impl FlankEval {
             self.dh[j] = dh;
         }
         let dx = geom.dx_m;
+        let inner = fluids.face_coefficients(dx);
+        let end = fluids.face_coefficients(0.5 * dx);
         for k in 1..n {
             let (pl, fl) = cell(k - 1);
             let (pr, fr) = cell(k);
             let hf = 0.5 * (self.h[k - 1] + self.h[k]);
-            self.faces[k] = face_flux(fluids, dx, pl, fl, pr, fr, hf, 0.5, 0.5);
+            self.faces[k] = face_flux(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
         }
         // ID end: ghost on the left.
         let (p0, f0) = cell(0);
         let h0 = self.h[0];
         let (g0, dg0) = ghost_phi(bc.reservoir_id_m, h0);
-        let mut face = face_flux(fluids, 0.5 * dx, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
+        let mut face = face_flux(&end, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
         face.d_oil[slot::HR] += face.d_oil[slot::FL] * dg0;
         face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
         face.d_oil[slot::FL] = 0.0;
@@ -273,7 +297,7 @@ impl FlankEval {
         let (pn, fnn) = cell(n - 1);
         let hn = self.h[n - 1];
         let (gn, dgn) = ghost_phi(bc.reservoir_od_m, hn);
-        let mut face = face_flux(fluids, 0.5 * dx, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
+        let mut face = face_flux(&end, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
         face.d_oil[slot::HL] += face.d_oil[slot::FR] * dgn;
         face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
         face.d_oil[slot::FR] = 0.0;
@@ -687,7 +711,7 @@ mod tests {
             (1.5e5, 0.999, 1.4e5, 0.001),
         ] {
             let h = 5e-6;
-            let base = face_flux(&fl, 1e-4, pl, phil, pr, phir, h, 0.5, 0.5);
+            let base = face_flux(&fl.face_coefficients(1e-4), pl, phil, pr, phir, h, 0.5, 0.5);
             let vars = [pl, phil, pr, phir, h, h];
             for k in 0..6 {
                 let step = if k % 2 == 0 && k < 4 {
@@ -700,9 +724,27 @@ mod tests {
                 let mut v = vars;
                 v[k] += step;
                 let hf = |v: &[f64; 6]| 0.5 * (v[4] + v[5]);
-                let plus = face_flux(&fl, 1e-4, v[0], v[1], v[2], v[3], hf(&v), 0.5, 0.5);
+                let plus = face_flux(
+                    &fl.face_coefficients(1e-4),
+                    v[0],
+                    v[1],
+                    v[2],
+                    v[3],
+                    hf(&v),
+                    0.5,
+                    0.5,
+                );
                 v[k] -= 2.0 * step;
-                let minus = face_flux(&fl, 1e-4, v[0], v[1], v[2], v[3], hf(&v), 0.5, 0.5);
+                let minus = face_flux(
+                    &fl.face_coefficients(1e-4),
+                    v[0],
+                    v[1],
+                    v[2],
+                    v[3],
+                    hf(&v),
+                    0.5,
+                    0.5,
+                );
                 let fd_o = (plus.oil - minus.oil) / (2.0 * step);
                 let fd_g = (plus.gas - minus.gas) / (2.0 * step);
                 assert!(
