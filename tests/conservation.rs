@@ -5,7 +5,7 @@ use std::path::Path;
 
 use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
-use ringpack::numerics::params::TimeScheme;
+use ringpack::numerics::params::{SolverParams, TimeScheme};
 use ringpack::physics::system::Observation;
 use ringpack::run::offline::input_sample;
 use ringpack::run::simulation::{Simulation, Totals};
@@ -64,27 +64,34 @@ fn outer_oil_in(t: &Totals) -> f64 {
 /// included) must agree.
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle() {
-    // the default scheme, TR-BDF2: its trapezoidal stage also weights the flows at the
-    // start of the stage
-    conserves_over_a_cycle(None);
+    // the configuration's scheme, ESDIRK4: its stages' weights also carry the flows at
+    // the start of the step
+    conserves_over_a_cycle(|_| {});
 }
 
 /// The same balances with BDF2 (at its former default tolerance, 1e-3).
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_bdf2() {
-    conserves_over_a_cycle(Some((TimeScheme::Bdf2, 1e-3)));
+    conserves_over_a_cycle(|s| {
+        s.time_scheme = TimeScheme::Bdf2;
+        s.local_error_tolerance = 1e-3;
+    });
 }
 
-/// Run the balances with the configuration's time scheme, or `scheme` at a local-error
-/// tolerance instead.
-fn conserves_over_a_cycle(scheme: Option<(TimeScheme, f64)>) {
+/// The same balances with chord iterations (`solver.jacobian_reuse`): a kept Jacobian's
+/// small correction must not end a Newton solve whose residual is still large (that left
+/// the gas balance at 3.7e-9).
+#[test]
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_jacobian_reuse() {
+    conserves_over_a_cycle(|s| s.jacobian_reuse = true);
+}
+
+/// Run the balances with the configuration's solver settings as changed by `tweak`.
+fn conserves_over_a_cycle(tweak: impl FnOnce(&mut SolverParams)) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = CELLS;
-    if let Some((s, tol)) = scheme {
-        cfg.solver.time_scheme = s;
-        cfg.solver.local_error_tolerance = tol;
-    }
+    tweak(&mut cfg.solver);
     let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
     let interval = cfg.output.input_interval_deg;
     let warm = (WARM_UP_DEG / interval).round() as u64;

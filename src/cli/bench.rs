@@ -34,10 +34,6 @@ pub struct BenchArgs {
     /// last two (to measure what the extrapolation saves).
     #[arg(long)]
     pub no_extrapolation: bool,
-    /// Keep the factorised Jacobian across Newton iterations while they contract (chord
-    /// iterations; off by default, see `NewtonSettings::reuse_jacobian`).
-    #[arg(long)]
-    pub jacobian_reuse: bool,
     /// Also run the reference (BDF2, local error 1e-7, steps <= 0.05 deg, same cells)
     /// over the warm-up and first timed cycle and print how far this setting's results
     /// are from it, against the criteria of issue 5.
@@ -52,8 +48,6 @@ pub struct BenchOptions {
     pub linear_solver: LinearSolverKind,
     /// Whether Newton starts from the extrapolated state.
     pub extrapolate: bool,
-    /// Whether Newton keeps the Jacobian across iterations.
-    pub reuse_jacobian: bool,
 }
 
 impl Default for BenchOptions {
@@ -62,7 +56,6 @@ impl Default for BenchOptions {
         Self {
             linear_solver: LinearSolverKind::Auto,
             extrapolate: true,
-            reuse_jacobian: false,
         }
     }
 }
@@ -113,7 +106,6 @@ pub fn bench(
     let mut sim = Simulation::new(model.config.ring_pack.clone(), &model.config.solver);
     sim.stepper.newton.settings.linear_solver = options.linear_solver;
     sim.stepper.extrapolate = options.extrapolate;
-    sim.stepper.newton.settings.reuse_jacobian = options.reuse_jacobian;
     let fail = |sim: &Simulation, source| CliError::Simulation {
         crank_angle_deg: sim
             .last_sample()
@@ -264,7 +256,6 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
             LinearSolverKind::Auto
         },
         extrapolate: !args.no_extrapolation,
-        reuse_jacobian: args.jacobian_reuse,
     };
     let report = bench(&model, args.warmup, args.cycles, options)?;
     print!("{}", report.render());

@@ -96,15 +96,21 @@ pub struct NewtonSettings {
     pub linear_solver: LinearSolverKind,
     /// Keep the factorised Jacobian for the next iterations while a full step with it
     /// shrinks the scaled residual's max norm at least by [`CHORD_CONTRACTION`] (chord
-    /// iterations: a residual evaluation and a triangular solve each, no assembly or
-    /// factorisation); otherwise a fresh Jacobian and the line search. Off by default: on
-    /// the HD baseline it saved 13-40 % of the time at 10 cells (depending on the machine's
-    /// load) but 4 % at 40 cells, with six times the Newton failures (BENCHMARKS.md).
+    /// iterations: a residual evaluation and a triangular solve each, no Jacobian or
+    /// factorisation); a full step that only decreases the residual is taken with a fresh
+    /// Jacobian there, one that does not gets a fresh Jacobian at the iterate and the line
+    /// search. A solve ends only on a residual below the tolerance or on a fresh
+    /// Jacobian's small correction. Off by default (`solver.jacobian_reuse`): on the HD
+    /// baseline at 40 cells it halves the factorisations but is no faster (BENCHMARKS.md).
     pub reuse_jacobian: bool,
 }
 
 /// Contraction of the residual a chord iteration must achieve to be accepted.
 pub const CHORD_CONTRACTION: f64 = 0.3;
+
+/// All iterations of a solve, chord iterations included, are at most this many times
+/// `max_iterations` (which bounds those with a fresh Jacobian).
+const CHORD_ITERATION_FACTOR: usize = 4;
 
 impl Default for NewtonSettings {
     fn default() -> Self {
@@ -341,7 +347,13 @@ impl Newton {
         let tol = self.settings.tolerance;
         // whether the Jacobian in `lu` was evaluated at the current iterate
         let mut fresh = true;
-        'iterations: for it in 0..self.settings.max_iterations {
+        // iterations done, and those among them with a fresh Jacobian: `max_iterations`
+        // bounds the second; chord iterations, each contracting the residual at least by
+        // CHORD_CONTRACTION, are bounded separately
+        let (mut it, mut newton_its) = (0, 0);
+        'iterations: while newton_its < self.settings.max_iterations
+            && it < CHORD_ITERATION_FACTOR * self.settings.max_iterations
+        {
             let (norm, worst) = max_norm(&self.r, &self.s_inv);
             if !norm.is_finite() {
                 return Err(NewtonError::Eval(format!(
@@ -351,15 +363,24 @@ impl Newton {
             if self.debug {
                 let w0 = worst & !1;
                 eprintln!(
-                    "newton it {it}: |r_s| = {norm:.3e} at row {worst}, f = {f:.3e}; y[{w0}..] = {:?} r_s = {:?}",
+                    "newton it {it} (fresh Jacobian: {fresh}): |r_s| = {norm:.3e} at row {worst}, f = {f:.3e}; y[{w0}..] = {:?} r_s = {:?}",
                     &y[w0..(w0 + 4).min(y.len())],
-                    (w0..(w0 + 4).min(y.len())).map(|k| self.r[k] / self.s[k]).collect::<Vec<_>>()
+                    (w0..(w0 + 4).min(y.len())).map(|k| self.r[k] * self.s_inv[k]).collect::<Vec<_>>()
                 );
             }
             if norm < tol {
                 return Ok(it);
             }
+            it += 1;
             self.stats.iterations += 1;
+            if fresh {
+                newton_its += 1;
+            } else {
+                self.stats.chord_iterations += 1;
+            }
+            // with a kept Jacobian: the residual at the full step, evaluated without a
+            // Jacobian (the line search's first trial, if it comes to that)
+            let mut full_step = None;
             loop {
                 // Newton direction in scaled variables: J_s dx = -r_s, dy = u dx.
                 let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
@@ -376,27 +397,36 @@ impl Newton {
                 let t = Instant::now();
                 lu.solve_in_place(&mut self.dy)?;
                 self.stats.solve += t.elapsed();
-                // thesis eq. 2.40: converged when the scaled correction is below the
-                // tolerance (the residual criterion above is the other half); this also
-                // ends the iteration when the residual sits at its round-off floor. With a
-                // kept Jacobian a small step says little about the residual: that case
-                // goes through the residual check below.
                 let step_norm = self.dy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 for k in 0..self.dy.len() {
                     self.dy[k] *= self.u[k];
                 }
-                if step_norm < tol && fresh {
+                if step_norm < tol {
+                    if !fresh {
+                        // a kept Jacobian's small step says little about the residual:
+                        // rows whose scaled Jacobian is large (the end cells' gas rows) can
+                        // keep a residual far above the tolerance that the stale matrix
+                        // maps to a tiny step (seen: 1e-5 left with a step of 5e-11, and
+                        // the gas balance 25x worse). A fresh Jacobian, and the step again.
+                        self.eval_with_jacobian(sys, &*y, false)?;
+                        fresh = true;
+                        continue;
+                    }
+                    // thesis eq. 2.40: converged when the scaled correction is below the
+                    // tolerance (the residual criterion above is the other half); this
+                    // also ends the iteration when the residual sits at its round-off
+                    // floor
                     for k in 0..y.len() {
                         y[k] += self.dy[k];
                     }
                     sys.project(y);
-                    return Ok(it + 1);
+                    return Ok(it);
                 }
                 if !self.settings.reuse_jacobian {
                     break;
                 }
                 // try the full step with the residual only; keep the factorisation if it
-                // contracts well enough
+                // converged or contracted well enough
                 for k in 0..y.len() {
                     self.y_trial[k] = y[k] + self.dy[k];
                 }
@@ -405,37 +435,44 @@ impl Newton {
                 let res = sys.eval(&self.y_trial, &mut self.r_trial, &mut NoJacobian);
                 self.stats.evaluations += 1;
                 self.stats.assembly += t.elapsed();
-                if res.is_ok() {
-                    let (trial_norm, _) = max_norm(&self.r_trial, &self.s_inv);
-                    if trial_norm.is_finite() && trial_norm <= CHORD_CONTRACTION * norm {
-                        y.copy_from_slice(&self.y_trial);
-                        std::mem::swap(&mut self.r, &mut self.r_trial);
-                        f = half_sq(&self.r, &self.s_inv);
-                        if !fresh {
-                            self.stats.chord_iterations += 1;
-                        }
-                        fresh = false;
-                        continue 'iterations;
-                    }
+                let (trial_norm, _) = max_norm(&self.r_trial, &self.s_inv);
+                let f_trial = if res.is_ok() && trial_norm.is_finite() {
+                    half_sq(&self.r_trial, &self.s_inv)
+                } else {
+                    f64::INFINITY
+                };
+                if f_trial.is_finite() && trial_norm <= CHORD_CONTRACTION * norm {
+                    y.copy_from_slice(&self.y_trial);
+                    std::mem::swap(&mut self.r, &mut self.r_trial);
+                    f = f_trial;
+                    fresh = false;
+                    continue 'iterations;
                 }
-                if fresh {
+                if fresh || f_trial <= f * (1.0 - 2e-4) {
+                    // the line search takes it from here, its first trial known
+                    full_step = Some(f_trial);
                     break;
                 }
-                // the kept Jacobian no longer serves: a fresh one at y, and the direction
-                // again with it
+                // the kept Jacobian no longer serves and its step did not even decrease
+                // the residual: a fresh one at y, and the direction again with it
                 self.eval_with_jacobian(sys, &*y, false)?;
                 fresh = true;
             }
             // Line search on f = |r_s|^2 / 2; the Newton direction has slope -2 f.
             let mut lambda = 1.0;
             let mut accepted = false;
-            let mut with_jac = true;
+            let mut with_jac = full_step.is_none();
             while lambda >= self.settings.min_step_fraction {
-                for k in 0..y.len() {
-                    self.y_trial[k] = y[k] + lambda * self.dy[k];
+                let known = if lambda == 1.0 { full_step } else { None };
+                if known.is_none() {
+                    for k in 0..y.len() {
+                        self.y_trial[k] = y[k] + lambda * self.dy[k];
+                    }
+                    sys.project(&mut self.y_trial);
                 }
-                sys.project(&mut self.y_trial);
-                let ok = if with_jac {
+                let ok = if known.is_some() {
+                    true
+                } else if with_jac {
                     let yt = std::mem::take(&mut self.y_trial);
                     let res = self.eval_with_jacobian(sys, &yt, true);
                     self.y_trial = yt;
@@ -447,10 +484,10 @@ impl Newton {
                     self.stats.assembly += t.elapsed();
                     res.is_ok()
                 };
-                let f_trial = if ok {
-                    half_sq(&self.r_trial, &self.s_inv)
-                } else {
-                    f64::INFINITY
+                let f_trial = match known {
+                    Some(f_known) => f_known,
+                    None if ok => half_sq(&self.r_trial, &self.s_inv),
+                    None => f64::INFINITY,
                 };
                 if f_trial.is_finite() && f_trial <= f * (1.0 - 2e-4 * lambda) {
                     accepted = true;
@@ -485,10 +522,10 @@ impl Newton {
         }
         let (residual, worst_row) = max_norm(&self.r, &self.s_inv);
         if residual < tol {
-            return Ok(self.settings.max_iterations);
+            return Ok(it);
         }
         Err(NewtonError::NoConvergence {
-            iterations: self.settings.max_iterations,
+            iterations: it,
             residual,
             worst_row,
         })

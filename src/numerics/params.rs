@@ -32,6 +32,13 @@ pub struct SolverParams {
     /// criteria (BENCHMARKS.md). Optional, 1 if absent.
     #[serde(default = "one")]
     pub flank_pressure_error_factor: f64,
+    /// Keep a factorised Newton matrix for the next iterations of a solve while a full
+    /// step with it contracts the residual (chord iterations, see
+    /// [`crate::numerics::newton::NewtonSettings::reuse_jacobian`]). Optional, false if
+    /// absent: on the HD baseline it halves the factorisations but not the time
+    /// (BENCHMARKS.md).
+    #[serde(default)]
+    pub jacobian_reuse: bool,
 }
 
 fn one() -> f64 {

@@ -306,7 +306,8 @@ impl Accuracy {
 }
 
 /// The reference settings for `solver`: the same model resolution, BDF2 with a local
-/// error tolerance of 1e-7 on every unknown, steps of at most 0.05 deg, Newton to 1e-11.
+/// error tolerance of 1e-7 on every unknown, steps of at most 0.05 deg, Newton to 1e-11
+/// with a fresh Jacobian on every iteration.
 /// (At 1e-6 the reference itself was 1.25 % of the twist range from one at 1e-7, above
 /// the 1 % criterion; BENCHMARKS.md, "Accuracy".)
 pub fn reference_solver(solver: &SolverParams) -> SolverParams {
@@ -318,6 +319,7 @@ pub fn reference_solver(solver: &SolverParams) -> SolverParams {
         time_scheme: crate::numerics::params::TimeScheme::Bdf2,
         local_error_tolerance: 1e-7,
         flank_pressure_error_factor: 1.0,
+        jacobian_reuse: false,
         ..solver.clone()
     }
 }

@@ -224,6 +224,7 @@ impl Simulation {
         let newton = Newton::new(NewtonSettings {
             tolerance: solver.newton_tolerance,
             max_iterations: solver.max_newton_iterations,
+            reuse_jacobian: solver.jacobian_reuse,
             ..Default::default()
         });
         // placeholder step limits until the first sample gives the speed
