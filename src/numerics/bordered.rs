@@ -26,7 +26,7 @@
 //! or at one end, as a region's mass balance does), and the forward sweep of a border
 //! column starts at its first non-zero row.
 
-use super::sparse::{LinearError, SlotWriter};
+use super::sparse::{LinearError, SlotWriter, Slots};
 use std::ops::Range;
 
 /// One band block: its shape, where its values live and its factorisation workspace.
@@ -304,8 +304,8 @@ pub struct BorderedLu {
     /// All values: per band `ab`, `W` and `C`, then `D` (row-major `m x m`) at `d`.
     vals: Vec<f64>,
     d: usize,
-    /// Slot in `vals` of every recorded entry, in call order.
-    slots: Vec<usize>,
+    /// Slot in `vals` of every recorded entry, in call order, with its scale.
+    slots: Slots,
     /// Schur complement and its LU factors, row-major.
     s: Vec<f64>,
     /// Row interchanges of the Schur LU.
@@ -452,6 +452,7 @@ impl BorderedLu {
                 _ => d + border_pos[r] * m + border_pos[c],
             })
             .collect();
+        let slots = Slots::new(entries, slots);
         let same_flank_bands = bs
             .iter()
             .all(|b| b.n == bs[0].n && b.n > 3 && (b.kl, b.ku) == (3, 3));
@@ -482,7 +483,7 @@ impl BorderedLu {
         col_scale: &'a [f64],
     ) -> SlotWriter<'a> {
         self.vals.fill(0.0);
-        SlotWriter::new(&mut self.vals, &self.slots, row_scale_inv, col_scale)
+        self.slots.writer(&mut self.vals, row_scale_inv, col_scale)
     }
 
     /// Factorise: bands, `W = A^-1 B`, and the dense Schur complement.

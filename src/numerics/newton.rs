@@ -52,7 +52,7 @@ pub enum LinearSolverKind {
 #[derive(Debug)]
 enum Linear {
     Sparse(Box<SparseLu>),
-    Bordered(BorderedLu),
+    Bordered(Box<BorderedLu>),
 }
 
 impl Linear {
@@ -274,7 +274,7 @@ impl Newton {
             _ => None,
         };
         self.lu = Some(match bordered {
-            Some(b) => Linear::Bordered(b),
+            Some(b) => Linear::Bordered(Box::new(b)),
             None => Linear::Sparse(Box::new(SparseLu::new(n, &rec.entries)?)),
         });
         Ok(())

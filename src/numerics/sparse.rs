@@ -35,8 +35,8 @@ pub struct SparseLu {
     n: usize,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
-    /// CSC slot of each recorded `add` call, in call order.
-    slot: Vec<usize>,
+    /// CSC slot of each recorded `add` call, in call order, with its scale.
+    slot: Slots,
     /// Values, CSC order.
     pub values: Vec<f64>,
     symbolic: SymbolicLu<usize>,
@@ -71,14 +71,17 @@ impl SparseLu {
         for c in 0..n {
             col_ptr[c + 1] += col_ptr[c];
         }
-        let slot = entries
-            .iter()
-            .map(|&(r, c)| {
-                let range = col_ptr[c]..col_ptr[c + 1];
-                let pos = row_idx[range.clone()].binary_search(&r).unwrap_or(0);
-                range.start + pos
-            })
-            .collect();
+        let slot = Slots::new(
+            entries,
+            entries
+                .iter()
+                .map(|&(r, c)| {
+                    let range = col_ptr[c]..col_ptr[c + 1];
+                    let pos = row_idx[range.clone()].binary_search(&r).unwrap_or(0);
+                    range.start + pos
+                })
+                .collect(),
+        );
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
         let params = LuSymbolicParams {
             // measured on the HD baseline at 40 cells: supernodal 0.27 ms per numeric LU,
@@ -127,7 +130,7 @@ impl SparseLu {
     ) -> SlotWriter<'a> {
         self.values.fill(0.0);
         self.factorised = false;
-        SlotWriter::new(&mut self.values, &self.slot, row_scale_inv, col_scale)
+        self.slot.writer(&mut self.values, row_scale_inv, col_scale)
     }
 
     /// Numeric LU of the current values (the symbolic analysis is reused).
@@ -181,34 +184,66 @@ impl SparseLu {
     }
 }
 
-/// Replays values into the slots recorded for a pattern, scaled on the way in: the writer
-/// of both [`SparseLu`] and [`super::bordered::BorderedLu`].
-pub struct SlotWriter<'a> {
-    values: &'a mut [f64],
-    slot: &'a [usize],
-    row_scale_inv: &'a [f64],
-    col_scale: &'a [f64],
-    cursor: usize,
+/// The value slot of every entry of a recorded `add` sequence, and the scale each is
+/// written with: `row_scale_inv[row] col_scale[col]`, recomputed only when the scales
+/// change (once per Newton solve), so that replaying an evaluation is one multiply-add
+/// per entry. Shared by [`SparseLu`] and [`super::bordered::BorderedLu`].
+#[derive(Debug, Clone)]
+pub(crate) struct Slots {
+    /// `(row, col)` of every entry, in call order.
+    entries: Vec<(usize, usize)>,
+    /// `(slot, scale)` of every entry, in call order.
+    scaled: Vec<(usize, f64)>,
+    /// The scales `scaled` was computed with.
+    row_scale_inv: Vec<f64>,
+    col_scale: Vec<f64>,
 }
 
-impl<'a> SlotWriter<'a> {
-    /// A writer adding the `k`-th entry, times `row_scale_inv[row] * col_scale[col]`, to
-    /// `values[slot[k]]`.
-    pub fn new(
-        values: &'a mut [f64],
-        slot: &'a [usize],
-        row_scale_inv: &'a [f64],
-        col_scale: &'a [f64],
-    ) -> Self {
+impl Slots {
+    /// Slots `slots[k]` for the entries `entries[k]`, unscaled until the first writer.
+    pub(crate) fn new(entries: &[(usize, usize)], slots: Vec<usize>) -> Self {
         Self {
-            values,
-            slot,
-            row_scale_inv,
-            col_scale,
-            cursor: 0,
+            entries: entries.to_vec(),
+            scaled: slots.into_iter().map(|s| (s, 1.0)).collect(),
+            row_scale_inv: Vec::new(),
+            col_scale: Vec::new(),
         }
     }
 
+    /// A writer into `values` with the given scales (recomputing the entries' scales if
+    /// they are not those of the last writer).
+    pub(crate) fn writer<'a>(
+        &'a mut self,
+        values: &'a mut [f64],
+        row_scale_inv: &[f64],
+        col_scale: &[f64],
+    ) -> SlotWriter<'a> {
+        if self.row_scale_inv != row_scale_inv || self.col_scale != col_scale {
+            self.row_scale_inv.clear();
+            self.row_scale_inv.extend_from_slice(row_scale_inv);
+            self.col_scale.clear();
+            self.col_scale.extend_from_slice(col_scale);
+            for ((_, scale), &(r, c)) in self.scaled.iter_mut().zip(&self.entries) {
+                *scale = row_scale_inv[r] * col_scale[c];
+            }
+        }
+        SlotWriter {
+            values,
+            scaled: &self.scaled,
+            cursor: 0,
+        }
+    }
+}
+
+/// Replays values into the slots recorded for a pattern, scaled on the way in: the writer
+/// of both [`SparseLu`] and [`super::bordered::BorderedLu`] (see [`Slots`]).
+pub struct SlotWriter<'a> {
+    values: &'a mut [f64],
+    scaled: &'a [(usize, f64)],
+    cursor: usize,
+}
+
+impl SlotWriter<'_> {
     /// Number of entries written so far (must equal the recorded count).
     pub fn written(&self) -> usize {
         self.cursor
@@ -217,9 +252,9 @@ impl<'a> SlotWriter<'a> {
 
 impl Sink for SlotWriter<'_> {
     #[inline]
-    fn add(&mut self, row: usize, col: usize, value: f64) {
-        let s = self.slot[self.cursor];
-        self.values[s] += value * self.row_scale_inv[row] * self.col_scale[col];
+    fn add(&mut self, _row: usize, _col: usize, value: f64) {
+        let (s, scale) = self.scaled[self.cursor];
+        self.values[s] += value * scale;
         self.cursor += 1;
     }
 }
