@@ -594,6 +594,8 @@ impl Stepper {
                 dt = remaining.min(dt.max(remaining));
             }
             let dt_planned = self.dt_next;
+            // whether the error test rejected an attempt of this step
+            let mut retried = false;
             loop {
                 let t_end = if dt >= remaining { t1 } else { t + dt };
                 let dt_actual = t_end - t;
@@ -639,6 +641,7 @@ impl Stepper {
                                     self.stats.error_floor_accepted += 1;
                                 } else {
                                     self.stats.error_rejected += 1;
+                                    retried = true;
                                     let f = if e.is_finite() {
                                         (0.9 * e.powf(-1.0 / (order as f64 + 1.0))).max(0.2)
                                     } else {
@@ -693,7 +696,9 @@ impl Stepper {
                                     f64::INFINITY
                                 };
                                 // a landing step shorter than planned may propose more than
-                                // twice itself, but not more than twice the plan
+                                // twice itself, but not more than twice the plan; after a
+                                // rejection, no growth (Hairer & Wanner's facmax = 1)
+                                let f = if retried { f.min(1.0) } else { f };
                                 (f * dt_actual)
                                     .min(2.0 * dt_planned.max(dt_actual))
                                     .max(0.2 * dt_actual)
