@@ -158,9 +158,7 @@ impl Band {
 
     /// Solve `A x = b` in place with the factors in `ab`.
     fn solve(&self, ab: &[f64], x: &mut [f64]) {
-        let (x, []) = x.as_chunks_mut::<1>() else {
-            unreachable!("chunks of one")
-        };
+        let x = x.as_chunks_mut::<1>().0;
         match (self.kl, self.ku) {
             (3, 3) => self.solve_k::<1, 3, 6>(ab, x, 0),
             _ => self.solve_k::<1, 0, 0>(ab, x, 0),
@@ -496,9 +494,8 @@ impl BorderedLu {
             let (ab, rest) = blk.split_at_mut(b.ab_len());
             let (w, c) = rest.split_at_mut(b.w_len());
             b.factorise(ab)?;
-            let (w, []) = w.as_chunks_mut::<LANES>() else {
-                unreachable!("W holds whole groups")
-            };
+            // whole groups of LANES values (w_len)
+            let w = w.as_chunks_mut::<LANES>().0;
             for (rows, &first) in w.chunks_exact_mut(n).zip(&b.gfirst) {
                 b.solve_lanes(ab, rows, first);
             }
@@ -606,9 +603,7 @@ impl BorderedLu {
         }
         // x_b = y_b - W_b x_s
         for b in &self.bands {
-            let (w, []) = self.vals[b.w..b.w + b.w_len()].as_chunks::<LANES>() else {
-                unreachable!("W holds whole groups")
-            };
+            let w = self.vals[b.w..b.w + b.w_len()].as_chunks::<LANES>().0;
             let xb = &mut x[b.start..b.start + b.n];
             for (rows, cols) in w.chunks_exact(b.n).zip(b.bcols.chunks(LANES)) {
                 let mut v = [0.0; LANES];

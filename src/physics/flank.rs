@@ -143,8 +143,8 @@ fn smooth_positive(x: f64) -> (f64, f64) {
 }
 
 /// The geometric and transport factors of a face's fluxes for pressure points `d` apart:
-/// `oil = 1 / (12 mu_oil d)` and `gas = 1 / (24 mu_gas R T d)` (m^-1 Pa^-1 s^-1 and
-/// m^-1 Pa^-1 s^-1 kg/J), so that a face costs no division.
+/// `oil = 1 / (12 mu_oil d)` (1/(Pa s m)) and `gas = 1 / (24 mu_gas R T d)`
+/// (kg/(Pa s J m)), so that a face costs no division.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct FaceCoefficients {
     oil: f64,
@@ -163,8 +163,9 @@ impl FlankFluids {
 /// Flux through a face with coefficients `k` (see [`FaceCoefficients`]), with `h_f` its
 /// clearance and `dh_l`, `dh_r` the derivatives of `h_f` with respect to the left / right
 /// cell clearance. Inlined: returned through memory, the face's fields were read back
-/// before their stores had retired (a store-forwarding stall that was a third of the
-/// residual's cost).
+/// before their stores had retired (a store-forwarding stall; in a loop evaluating one
+/// state the residual took three times as long, in a run the gain is far smaller, see
+/// BENCHMARKS.md).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn face_flux(
