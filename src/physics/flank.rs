@@ -712,8 +712,22 @@ mod tests {
             (1.5e5, 0.999, 1.4e5, 0.001),
         ] {
             let h = 5e-6;
-            let base = face_flux(&fl.face_coefficients(1e-4), pl, phil, pr, phir, h, 0.5, 0.5);
+            let coefficients = fl.face_coefficients(1e-4);
+            // (p_L, phi_L, p_R, phi_R, h_L, h_R) -> the face between them
+            let at = |v: &[f64; 6]| {
+                face_flux(
+                    &coefficients,
+                    v[0],
+                    v[1],
+                    v[2],
+                    v[3],
+                    0.5 * (v[4] + v[5]),
+                    0.5,
+                    0.5,
+                )
+            };
             let vars = [pl, phil, pr, phir, h, h];
+            let base = at(&vars);
             for k in 0..6 {
                 let step = if k % 2 == 0 && k < 4 {
                     1.0
@@ -724,28 +738,9 @@ mod tests {
                 };
                 let mut v = vars;
                 v[k] += step;
-                let hf = |v: &[f64; 6]| 0.5 * (v[4] + v[5]);
-                let plus = face_flux(
-                    &fl.face_coefficients(1e-4),
-                    v[0],
-                    v[1],
-                    v[2],
-                    v[3],
-                    hf(&v),
-                    0.5,
-                    0.5,
-                );
+                let plus = at(&v);
                 v[k] -= 2.0 * step;
-                let minus = face_flux(
-                    &fl.face_coefficients(1e-4),
-                    v[0],
-                    v[1],
-                    v[2],
-                    v[3],
-                    hf(&v),
-                    0.5,
-                    0.5,
-                );
+                let minus = at(&v);
                 let fd_o = (plus.oil - minus.oil) / (2.0 * step);
                 let fd_g = (plus.gas - minus.gas) / (2.0 * step);
                 assert!(
