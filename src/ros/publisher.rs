@@ -153,9 +153,10 @@ pub enum PublisherError {
     /// DDS or ros2-client.
     #[error("DDS: {0}")]
     Dds(String),
-    /// Nobody subscribed in time.
-    #[error("no subscriber for {0} within the discovery timeout")]
-    NoSubscriber(String),
+    /// A topic the run needs was not matched in time: which, and on which side (an input
+    /// without a subscriber, or in lockstep the node's ring states without a publisher).
+    #[error("{0} within the discovery timeout")]
+    NotMatched(String),
 }
 
 fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> PublisherError + '_ {
@@ -235,22 +236,34 @@ pub async fn run(
     };
     let spin = tokio::spawn(node.spinner().map_err(dds("spinner"))?.spin());
 
-    // Wait for the node: both inputs subscribed and (lockstep) its output matched.
-    let discovered = async {
-        p_pub.wait_for_subscription(&node).await;
-        k_pub.wait_for_subscription(&node).await;
-        if let Some(s) = &rs_sub {
-            s.wait_for_publisher(&node).await;
-        }
+    // Wait for the node: both inputs subscribed and (lockstep) its output matched, all
+    // within one discovery timeout; an error names the first that was not matched.
+    let deadline = tokio::time::Instant::now() + opts.discovery_timeout;
+    let not_matched = |what: &str, topic: &str| {
+        PublisherError::NotMatched(format!("{what} {}", resolver.resolve_topic(topic)))
     };
-    if tokio::time::timeout(opts.discovery_timeout, discovered)
+    let mut discovered = Ok(());
+    if tokio::time::timeout_at(deadline, p_pub.wait_for_subscription(&node))
         .await
         .is_err()
     {
+        discovered = Err(not_matched("no subscriber on", topics::CYLINDER_PRESSURE));
+    } else if tokio::time::timeout_at(deadline, k_pub.wait_for_subscription(&node))
+        .await
+        .is_err()
+    {
+        discovered = Err(not_matched("no subscriber on", topics::PISTON_KINEMATICS));
+    } else if let Some(s) = &rs_sub {
+        if tokio::time::timeout_at(deadline, s.wait_for_publisher(&node))
+            .await
+            .is_err()
+        {
+            discovered = Err(not_matched("no publisher on", topics::RING_STATES));
+        }
+    }
+    if let Err(e) = discovered {
         spin.abort();
-        return Err(PublisherError::NoSubscriber(
-            resolver.resolve_topic(topics::CYLINDER_PRESSURE),
-        ));
+        return Err(e);
     }
     // Matching is seen from the writer side first; give the readers a moment to match too.
     tokio::time::sleep(Duration::from_millis(200)).await;
