@@ -247,7 +247,7 @@ impl Band {
 /// The forward and backward sweeps of one right-hand side through every band, row by row
 /// across the bands: each band's sweep is a chain of dependent rows, and running the
 /// (independent) chains side by side lets the processor overlap them. All bands must have
-/// the same length `n > 3` and `kl = ku = 3`; `x` is the whole right-hand side.
+/// the same length and `kl = ku = 3`; `x` is the whole right-hand side.
 fn solve_flank_bands(bands: &[Band], vals: &[f64], x: &mut [f64]) {
     const KL: usize = 3;
     const KV: usize = 6;
@@ -403,15 +403,16 @@ impl BorderedLu {
             if !pairs.is_empty() {
                 c_ptr.push(pairs.len());
             }
-            let band = Band {
+            let mut band = Band {
                 start: r.start,
                 n: len,
                 kl: kl[b],
                 ku: ku[b],
                 ldab,
                 ab: offset,
-                w: offset + ldab * len,
-                c: offset + ldab * len + bcols.len().div_ceil(LANES) * len * LANES,
+                // set below from the band's own lengths
+                w: 0,
+                c: 0,
                 piv: vec![0; len],
                 inv_diag: vec![0.0; len],
                 bcols,
@@ -423,6 +424,8 @@ impl BorderedLu {
                 c_ptr,
                 c_col,
             };
+            band.w = band.ab + band.ab_len();
+            band.c = band.w + band.w_len();
             offset = band.c + band.c_col.len();
             bs.push(band);
         }
@@ -451,9 +454,7 @@ impl BorderedLu {
             })
             .collect();
         let slots = Slots::new(entries, slots);
-        let same_flank_bands = bs
-            .iter()
-            .all(|b| b.n == bs[0].n && b.n > 3 && (b.kl, b.ku) == (3, 3));
+        let same_flank_bands = bs.iter().all(|b| b.n == bs[0].n && (b.kl, b.ku) == (3, 3));
         Ok(Self {
             n,
             same_flank_bands,
