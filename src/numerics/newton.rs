@@ -86,7 +86,9 @@ impl Linear {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
     /// Converged when the scaled residual's max norm, or the scaled Newton correction's,
-    /// is below this (thesis eq. 2.40).
+    /// is below this (thesis eq. 2.40), or when the contraction rate of the corrections
+    /// says the one just computed leaves less than this (then one chord correction
+    /// follows, so that the residual is as small as a confirming iteration would leave).
     pub tolerance: f64,
     /// Iterations before giving up.
     pub max_iterations: usize,
@@ -104,6 +106,10 @@ pub struct NewtonSettings {
     /// baseline at 40 cells it halves the factorisations but is no faster (BENCHMARKS.md).
     pub reuse_jacobian: bool,
 }
+
+/// Largest contraction rate of successive Newton corrections for which the rate-based
+/// convergence test applies (above it the iteration is not yet in its fast phase).
+const CONVERGED_RATE: f64 = 0.5;
 
 /// Contraction of the residual a chord iteration must achieve to be accepted.
 pub const CHORD_CONTRACTION: f64 = 0.3;
@@ -328,6 +334,33 @@ impl Newton {
         Ok(())
     }
 
+    /// One chord correction at `y` with the factorisation in `lu`: the residual there
+    /// (without Jacobian) and `y -= J^-1 r`.
+    fn polish<P: NonlinearSystem>(
+        &mut self,
+        sys: &mut P,
+        y: &mut [f64],
+    ) -> Result<(), NewtonError> {
+        let t = Instant::now();
+        let res = sys.eval(y, &mut self.r_trial, &mut NoJacobian);
+        self.stats.evaluations += 1;
+        self.stats.assembly += t.elapsed();
+        res.map_err(|e| NewtonError::Eval(e.to_string()))?;
+        let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
+        for k in 0..self.dy.len() {
+            self.dy[k] = -self.r_trial[k] * self.s_inv[k];
+        }
+        let t = Instant::now();
+        lu.solve_in_place(&mut self.dy)?;
+        self.stats.solve += t.elapsed();
+        self.stats.chord_iterations += 1;
+        for k in 0..y.len() {
+            y[k] += self.dy[k] * self.u[k];
+        }
+        sys.project(y);
+        Ok(())
+    }
+
     /// Solve `R(y) = 0` starting from `y` (overwritten with the solution). Returns the
     /// number of iterations.
     pub fn solve<P: NonlinearSystem>(
@@ -351,6 +384,9 @@ impl Newton {
         // bounds the second; chord iterations, each contracting the residual at least by
         // CHORD_CONTRACTION, are bounded separately
         let (mut it, mut newton_its) = (0, 0);
+        // the scaled max norm of the last full Newton step (with a fresh Jacobian, taken
+        // whole): with the next one it gives the contraction rate of the iteration
+        let mut last_full_step: Option<f64> = None;
         'iterations: while newton_its < self.settings.max_iterations
             && it < CHORD_ITERATION_FACTOR * self.settings.max_iterations
         {
@@ -381,6 +417,8 @@ impl Newton {
             // with a kept Jacobian: the residual at the full step, evaluated without a
             // Jacobian (the line search's first trial, if it comes to that)
             let mut full_step = None;
+            // this iteration's correction, scaled max norm
+            let mut step_norm;
             loop {
                 // Newton direction in scaled variables: J_s dx = -r_s, dy = u dx.
                 let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
@@ -397,11 +435,21 @@ impl Newton {
                 let t = Instant::now();
                 lu.solve_in_place(&mut self.dy)?;
                 self.stats.solve += t.elapsed();
-                let step_norm = self.dy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                step_norm = self.dy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 for k in 0..self.dy.len() {
                     self.dy[k] *= self.u[k];
                 }
-                if step_norm < tol {
+                // converged when the correction is below the tolerance (thesis eq. 2.40),
+                // or when the contraction rate `theta` of the last two full steps says
+                // that what this one leaves is: `theta / (1 - theta) |dx| < tol`
+                // (Hairer & Wanner IV.8, eq. 8.10); the second spares the iteration that
+                // would only confirm a correction already far below the tolerance
+                let contracted = fresh
+                    && last_full_step.is_some_and(|prev: f64| {
+                        let theta = step_norm / prev;
+                        theta < CONVERGED_RATE && theta / (1.0 - theta) * step_norm < tol
+                    });
+                if step_norm < tol || contracted {
                     if !fresh {
                         // a kept Jacobian's small step says little about the residual:
                         // rows whose scaled Jacobian is large (the end cells' gas rows) can
@@ -420,6 +468,14 @@ impl Newton {
                         y[k] += self.dy[k];
                     }
                     sys.project(y);
+                    if step_norm >= tol {
+                        // the rate test: one chord correction more makes the residual
+                        // what a confirming iteration would have left (without it the gas
+                        // balance of the HD baseline was 5e-9 a cycle instead of 1e-10)
+                        self.polish(sys, y)?;
+                        it += 1;
+                        self.stats.iterations += 1;
+                    }
                     return Ok(it);
                 }
                 if !self.settings.reuse_jacobian {
@@ -446,6 +502,7 @@ impl Newton {
                     std::mem::swap(&mut self.r, &mut self.r_trial);
                     f = f_trial;
                     fresh = false;
+                    last_full_step = None;
                     continue 'iterations;
                 }
                 if fresh || f_trial <= f * (1.0 - 2e-4) {
@@ -512,6 +569,7 @@ impl Newton {
                     worst_row,
                 });
             }
+            last_full_step = (fresh && lambda == 1.0).then_some(step_norm);
             y.copy_from_slice(&self.y_trial);
             std::mem::swap(&mut self.r, &mut self.r_trial);
             if !with_jac {
@@ -594,6 +652,42 @@ mod tests {
         assert!(r.iter().all(|v| v.abs() < 1e-10), "residual {r:?}");
         assert!(chord.stats.chord_iterations > 0, "{:?}", chord.stats);
         assert!(chord.stats.factorisations < full.stats.factorisations);
+    }
+
+    /// x^2 - 2 = 0.
+    struct Sqrt2;
+    impl NonlinearSystem for Sqrt2 {
+        type Error = String;
+        fn len(&self) -> usize {
+            1
+        }
+        fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), String> {
+            r[0] = y[0] * y[0] - 2.0;
+            jac.add(0, 0, 2.0 * y[0]);
+            Ok(())
+        }
+        fn project(&self, _y: &mut [f64]) {}
+        fn scales(&self, _y: &[f64], u: &mut [f64], s: &mut [f64]) {
+            u[0] = 1.0;
+            s[0] = 1.0;
+        }
+    }
+
+    #[test]
+    fn the_contraction_rate_ends_the_solve_one_factorisation_early() {
+        // from 1.5 the corrections are 8.3e-2, 2.5e-3, 2.1e-6: the third is above the
+        // tolerance 1e-8, but with the rate 8.7e-4 it leaves 1.8e-9; the chord correction
+        // after it takes the place of a fourth factorisation
+        let mut n = Newton::new(NewtonSettings {
+            tolerance: 1e-8,
+            ..Default::default()
+        });
+        let mut y = [1.5];
+        let it = n.solve(&mut Sqrt2, &mut y).unwrap();
+        assert!((y[0] - 2f64.sqrt()).abs() < 1e-15, "{}", y[0] - 2f64.sqrt());
+        assert_eq!(n.stats.factorisations, 3, "{:?}", n.stats);
+        assert_eq!(n.stats.chord_iterations, 1);
+        assert_eq!(it, 4);
     }
 
     #[test]
