@@ -347,15 +347,15 @@ impl Newton {
         self.stats.assembly += t.elapsed();
         res.map_err(|e| NewtonError::Eval(e.to_string()))?;
         let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        for k in 0..self.dy.len() {
-            self.dy[k] = -self.r_trial[k] * self.s_inv[k];
+        for ((d, r), si) in self.dy.iter_mut().zip(&self.r_trial).zip(&self.s_inv) {
+            *d = -r * si;
         }
         let t = Instant::now();
         lu.solve_in_place(&mut self.dy)?;
         self.stats.solve += t.elapsed();
         self.stats.chord_iterations += 1;
-        for k in 0..y.len() {
-            y[k] += self.dy[k] * self.u[k];
+        for ((v, d), u) in y.iter_mut().zip(&self.dy).zip(&self.u) {
+            *v += d * u;
         }
         sys.project(y);
         Ok(())
@@ -429,15 +429,16 @@ impl Newton {
                     self.stats.factorisations += 1;
                     self.stats.factorisation += t.elapsed();
                 }
-                for k in 0..self.dy.len() {
-                    self.dy[k] = -self.r[k] * self.s_inv[k];
+                for ((d, r), si) in self.dy.iter_mut().zip(&self.r).zip(&self.s_inv) {
+                    *d = -r * si;
                 }
                 let t = Instant::now();
                 lu.solve_in_place(&mut self.dy)?;
                 self.stats.solve += t.elapsed();
-                step_norm = self.dy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                for k in 0..self.dy.len() {
-                    self.dy[k] *= self.u[k];
+                step_norm = 0.0f64;
+                for (d, u) in self.dy.iter_mut().zip(&self.u) {
+                    step_norm = step_norm.max(d.abs());
+                    *d *= u;
                 }
                 // converged when the correction is below the tolerance (thesis eq. 2.40),
                 // or when the contraction rate `theta` of the last two full steps says
@@ -464,8 +465,8 @@ impl Newton {
                     // tolerance (the residual criterion above is the other half); this
                     // also ends the iteration when the residual sits at its round-off
                     // floor
-                    for k in 0..y.len() {
-                        y[k] += self.dy[k];
+                    for (v, d) in y.iter_mut().zip(&self.dy) {
+                        *v += d;
                     }
                     sys.project(y);
                     if step_norm >= tol {
@@ -483,8 +484,8 @@ impl Newton {
                 }
                 // try the full step with the residual only; keep the factorisation if it
                 // converged or contracted well enough
-                for k in 0..y.len() {
-                    self.y_trial[k] = y[k] + self.dy[k];
+                for ((t, v), d) in self.y_trial.iter_mut().zip(&*y).zip(&self.dy) {
+                    *t = v + d;
                 }
                 sys.project(&mut self.y_trial);
                 let t = Instant::now();
@@ -522,8 +523,8 @@ impl Newton {
             while lambda >= self.settings.min_step_fraction {
                 let known = if lambda == 1.0 { full_step } else { None };
                 if known.is_none() {
-                    for k in 0..y.len() {
-                        self.y_trial[k] = y[k] + lambda * self.dy[k];
+                    for ((t, v), d) in self.y_trial.iter_mut().zip(&*y).zip(&self.dy) {
+                        *t = v + lambda * d;
                     }
                     sys.project(&mut self.y_trial);
                 }
