@@ -11,7 +11,9 @@
 //! [ C_1 ... C_k  D   ] [x_s]   [r_s]
 //! ```
 //!
-//! each band `A_b` is factorised by banded LU with partial pivoting, `W_b = A_b^-1 B_b`
+//! each band `A_b` is factorised (by 2 x 2 blocks without interchanges between cells
+//! where it is block tridiagonal and the elimination is safe, as a flank's band is: the
+//! block Thomas algorithm; else by banded LU with partial pivoting), `W_b = A_b^-1 B_b`
 //! is formed for the (few) non-zero columns of `B_b`, the Schur complement
 //! `S = D - sum C_b W_b` is factorised densely, and a solve is two band sweeps and one
 //! dense solve. The cost is linear in the number of cells. The caller supplies the same
@@ -50,6 +52,15 @@ struct Band {
     /// Offset of the non-zero entries of `C` (row by row, see `c_ptr`).
     c: usize,
     piv: Vec<usize>,
+    /// Whether the band is block tridiagonal in blocks of 2 x 2 (cells of two unknowns
+    /// coupled to their neighbours only, as a flank's are), so that it can be factorised
+    /// by blocks ([`Band::factorise_blocks`]).
+    cells2: bool,
+    /// Whether the last factorisation is the block one (else the banded LU in `ab`).
+    by_blocks: bool,
+    /// After a block factorisation, per cell (two rows): `D'^-1`, `X = D'^-1 U` and `L`,
+    /// each 2 x 2 row-major.
+    blocks: Vec<[f64; 12]>,
     /// Reciprocals of the diagonal of `U`.
     inv_diag: Vec<f64>,
     /// Border columns that are non-zero in this band's rows.
@@ -70,8 +81,14 @@ impl Band {
         self.ldab * self.n
     }
 
-    /// Banded LU with partial pivoting (LAPACK `gbtf2`) of `ab`.
+    /// Factorise `ab`: by blocks if the band has that shape and every pivot block is
+    /// well conditioned, else by banded LU with partial pivoting (LAPACK `gbtf2`, in
+    /// place).
     fn factorise(&mut self, ab: &mut [f64]) -> Result<(), LinearError> {
+        self.by_blocks = self.cells2 && self.factorise_blocks(ab);
+        if self.by_blocks {
+            return Ok(());
+        }
         match self.kl {
             // the flank bands: a cell's (pressure, oil fraction) couples to its neighbours
             3 => self.factorise_k::<3>(ab),
@@ -146,6 +163,107 @@ impl Band {
         Ok(())
     }
 
+    /// Block LU of a block-tridiagonal band without interchanges between cells: per cell
+    /// `j`, `D'_j = D_j - L_j X_{j-1}` and `X_j = D'_j^-1 U_j` (the block Thomas
+    /// algorithm), into `blocks`, `ab` left as it is. A quarter of the banded LU's work
+    /// and no data-dependent branches. Refused (false) where a pivot block is nearly
+    /// singular or the elimination grows (see [`BLOCK_PIVOT_RATIO`],
+    /// [`BLOCK_GROWTH`]): then the banded LU with its row interchanges takes over.
+    fn factorise_blocks(&mut self, ab: &[f64]) -> bool {
+        let (kl, ku, ldab) = (self.kl, self.ku, self.ldab);
+        let kv = kl + ku;
+        // entry (i, k) of the band, zero outside it
+        let e = |i: usize, k: usize| {
+            if k > i + ku || i > k + kl {
+                0.0
+            } else {
+                ab[k * ldab + kv + i - k]
+            }
+        };
+        let cells = self.n / 2;
+        let mut xp = [0.0; 4];
+        for j in 0..cells {
+            let (r0, r1) = (2 * j, 2 * j + 1);
+            let mut d = [e(r0, r0), e(r0, r1), e(r1, r0), e(r1, r1)];
+            let l = if j > 0 {
+                [e(r0, r0 - 2), e(r0, r0 - 1), e(r1, r0 - 2), e(r1, r0 - 1)]
+            } else {
+                [0.0; 4]
+            };
+            let lx = [
+                l[0] * xp[0] + l[1] * xp[2],
+                l[0] * xp[1] + l[1] * xp[3],
+                l[2] * xp[0] + l[3] * xp[2],
+                l[2] * xp[1] + l[3] * xp[3],
+            ];
+            let size = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            // (written so that a NaN refuses too)
+            if !lx.iter().all(|v| v.abs() <= BLOCK_GROWTH * size) {
+                return false;
+            }
+            for (dv, v) in d.iter_mut().zip(lx) {
+                *dv -= v;
+            }
+            let det = d[0] * d[3] - d[1] * d[2];
+            let regular =
+                det.abs() > BLOCK_PIVOT_RATIO * ((d[0] * d[3]).abs() + (d[1] * d[2]).abs());
+            if !regular {
+                return false;
+            }
+            let id = 1.0 / det;
+            let inv = [d[3] * id, -d[1] * id, -d[2] * id, d[0] * id];
+            let x = if j + 1 < cells {
+                let u = [e(r0, r0 + 2), e(r0, r0 + 3), e(r1, r0 + 2), e(r1, r0 + 3)];
+                [
+                    inv[0] * u[0] + inv[1] * u[2],
+                    inv[0] * u[1] + inv[1] * u[3],
+                    inv[2] * u[0] + inv[3] * u[2],
+                    inv[2] * u[1] + inv[3] * u[3],
+                ]
+            } else {
+                [0.0; 4]
+            };
+            self.blocks[j] = [
+                inv[0], inv[1], inv[2], inv[3], x[0], x[1], x[2], x[3], l[0], l[1], l[2], l[3],
+            ];
+            xp = x;
+        }
+        true
+    }
+
+    /// Solve with the block factors for `L` right-hand sides stored row-interleaved,
+    /// every one zero above row `first`.
+    fn solve_blocks<const L: usize>(&self, x: &mut [[f64; L]], first: usize) {
+        let cells = self.n / 2;
+        let j0 = first / 2;
+        // forward: y_j = D'_j^-1 (b_j - L_j y_{j-1})
+        let mut prev = [[0.0; L]; 2];
+        for (j, b) in self.blocks.iter().enumerate().take(cells).skip(j0) {
+            let (mut r0, mut r1) = (x[2 * j], x[2 * j + 1]);
+            if j > j0 {
+                for k in 0..L {
+                    r0[k] -= b[8] * prev[0][k] + b[9] * prev[1][k];
+                    r1[k] -= b[10] * prev[0][k] + b[11] * prev[1][k];
+                }
+            }
+            for k in 0..L {
+                prev[0][k] = b[0] * r0[k] + b[1] * r1[k];
+                prev[1][k] = b[2] * r0[k] + b[3] * r1[k];
+            }
+            x[2 * j] = prev[0];
+            x[2 * j + 1] = prev[1];
+        }
+        // backward: x_j = y_j - X_j x_{j+1}
+        for j in (0..cells.saturating_sub(1)).rev() {
+            let b = &self.blocks[j];
+            let (n0, n1) = (x[2 * j + 2], x[2 * j + 3]);
+            for k in 0..L {
+                x[2 * j][k] -= b[4] * n0[k] + b[5] * n1[k];
+                x[2 * j + 1][k] -= b[6] * n0[k] + b[7] * n1[k];
+            }
+        }
+    }
+
     /// Number of [`LANES`]-wide column groups of `W`.
     fn groups(&self) -> usize {
         self.bcols.len().div_ceil(LANES)
@@ -159,6 +277,9 @@ impl Band {
     /// Solve `A x = b` in place with the factors in `ab`.
     fn solve(&self, ab: &[f64], x: &mut [f64]) {
         let x = x.as_chunks_mut::<1>().0;
+        if self.by_blocks {
+            return self.solve_blocks(x, 0);
+        }
         match (self.kl, self.ku) {
             (3, 3) => self.solve_k::<1, 3, 6>(ab, x, 0),
             _ => self.solve_k::<1, 0, 0>(ab, x, 0),
@@ -169,6 +290,9 @@ impl Band {
     /// (`x[i]` is row `i` of all of them); every column must be zero above row `first`
     /// (the forward sweep starts there).
     fn solve_lanes(&self, ab: &[f64], x: &mut [[f64; LANES]], first: usize) {
+        if self.by_blocks {
+            return self.solve_blocks(x, first);
+        }
         match (self.kl, self.ku) {
             (3, 3) => self.solve_k::<LANES, 3, 6>(ab, x, first),
             _ => self.solve_k::<LANES, 0, 0>(ab, x, first),
@@ -285,6 +409,15 @@ fn solve_flank_bands(bands: &[Band], vals: &[f64], x: &mut [f64]) {
     }
 }
 
+/// A pivot block `D'` of the block factorisation is refused when `|det D'|` is below this
+/// fraction of `|d00 d11| + |d01 d10|` (nearly singular: e.g. a cell full of oil, whose
+/// gas row has no pressure derivative, next to no flux).
+const BLOCK_PIVOT_RATIO: f64 = 1e-8;
+
+/// The block factorisation is refused when an update `L_j X_{j-1}` exceeds the pivot
+/// block's largest entry by this factor (the elimination would amplify round-off).
+const BLOCK_GROWTH: f64 = 1e3;
+
 /// Border columns of a band solved together (one row of a group is one vector of `LANES`
 /// values); the flank bands have three or four.
 const LANES: usize = 4;
@@ -349,6 +482,8 @@ impl BorderedLu {
         let nb = bands.len();
         let mut kl = vec![0usize; nb];
         let mut ku = vec![0usize; nb];
+        // per band: every entry within a 2 x 2 cell block or its neighbours'
+        let mut cells2: Vec<bool> = bands.iter().map(|r| r.len() % 2 == 0).collect();
         // per band: border column -> first local row; (border row, local column) pairs
         let mut bfirst: Vec<std::collections::BTreeMap<usize, usize>> =
             vec![Default::default(); nb];
@@ -365,6 +500,10 @@ impl BorderedLu {
                         kl[br] = kl[br].max(r - c);
                     } else {
                         ku[br] = ku[br].max(c - r);
+                    }
+                    let s0 = bands[br].start;
+                    if ((r - s0) / 2).abs_diff((c - s0) / 2) > 1 {
+                        cells2[br] = false;
                     }
                 }
                 (br, usize::MAX) if br != usize::MAX => {
@@ -414,6 +553,9 @@ impl BorderedLu {
                 w: 0,
                 c: 0,
                 piv: vec![0; len],
+                cells2: cells2[b],
+                by_blocks: false,
+                blocks: vec![[0.0; 12]; len / 2],
                 inv_diag: vec![0.0; len],
                 bcols,
                 gfirst: first
@@ -558,7 +700,7 @@ impl BorderedLu {
             self.rs[k] = x[g];
         }
         // y_b = A_b^-1 r_b; r_s -= C_b y_b
-        if self.same_flank_bands {
+        if self.same_flank_bands && !self.bands.iter().any(|b| b.by_blocks) {
             solve_flank_bands(&self.bands, &self.vals, x);
         } else {
             for b in &self.bands {
@@ -645,7 +787,12 @@ mod tests {
 
     /// Solve the bordered system given by `entries`/`values` (duplicates summed), scaled
     /// by powers of ten, and compare with the known solution through the dense matrix.
-    fn check(n: usize, bands: &[Range<usize>], entries: &[(usize, usize)], values: &[f64]) {
+    fn check(
+        n: usize,
+        bands: &[Range<usize>],
+        entries: &[(usize, usize)],
+        values: &[f64],
+    ) -> BorderedLu {
         let mut lu = BorderedLu::new(n, bands, entries).unwrap();
         let mut dense = DenseSink::new(n);
         // scaled: diag(1/rs) J diag(cs)
@@ -671,6 +818,7 @@ mod tests {
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-8, "{i}: {} vs {}", b[i], x[i]);
         }
+        lu
     }
 
     /// Band entries of half-width 3 for `bands`, with zero diagonals every third row (so
@@ -809,6 +957,67 @@ mod tests {
         entries.push((20, 3));
         values.push(rng.next());
         check(21, &bands, &entries, &values);
+    }
+
+    /// Block-tridiagonal band entries (cells of two unknowns coupled to their neighbours),
+    /// the diagonal blocks boosted; the diagonal block of local cell `zero_cell` (if any)
+    /// is zero, so that only row interchanges between cells can factorise the band.
+    fn block_entries(
+        bands: &[Range<usize>],
+        rng: &mut Lcg,
+        zero_cell: Option<usize>,
+    ) -> (Vec<(usize, usize)>, Vec<f64>) {
+        let mut entries = Vec::new();
+        let mut values = Vec::new();
+        for b in bands {
+            for i in b.clone() {
+                for j in b.clone() {
+                    let (ci, cj) = ((i - b.start) / 2, (j - b.start) / 2);
+                    if ci.abs_diff(cj) <= 1 {
+                        entries.push((i, j));
+                        values.push(if ci == cj && Some(ci) == zero_cell {
+                            0.0
+                        } else {
+                            rng.next() + if i == j { 3.0 } else { 0.0 }
+                        });
+                    }
+                }
+            }
+        }
+        (entries, values)
+    }
+
+    /// `check` on two block-tridiagonal bands with a border touching both ends of each
+    /// and one column everywhere; returns whether each band was factorised by blocks.
+    fn check_block_bands(zero_cell: Option<usize>) -> Vec<bool> {
+        let bands = [0..12, 12..22];
+        let mut rng = Lcg(23);
+        let (mut entries, mut values) = block_entries(&bands, &mut rng, zero_cell);
+        for (row, col) in [(0, 22), (11, 23), (12, 23), (21, 22), (22, 5), (23, 16)] {
+            entries.push((row, col));
+            values.push(rng.next());
+        }
+        for i in 0..22 {
+            entries.push((i, 24));
+            values.push(rng.next());
+            entries.push((24, i));
+            values.push(rng.next());
+        }
+        border_block(22..25, &mut rng, &mut entries, &mut values);
+        let lu = check(25, &bands, &entries, &values);
+        lu.bands.iter().map(|b| b.by_blocks).collect()
+    }
+
+    #[test]
+    fn block_tridiagonal_bands_are_factorised_by_blocks() {
+        assert_eq!(check_block_bands(None), [true, true]);
+    }
+
+    #[test]
+    fn a_singular_pivot_block_hands_the_band_to_the_pivoting_lu() {
+        // cell 2 of each band has a zero diagonal block: the block elimination refuses,
+        // the banded LU interchanges rows between cells
+        assert_eq!(check_block_bands(Some(2)), [false, false]);
     }
 
     #[test]
