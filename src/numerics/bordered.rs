@@ -23,7 +23,7 @@
 //!
 //! Storage is one flat value array (bands, their border columns `B`, the sparse border
 //! rows `C` and `D`), so that replaying an evaluation is one indexed add per entry, with
-//! the row and column scaling applied on the way in ([`BorderedLu::writer`]). `C` is
+//! the row and column scaling applied on the way in ([`BorderedLu::set_scales`], [`BorderedLu::writer`]). `C` is
 //! kept sparse (a border row touches a band either everywhere, as a ring's force does,
 //! or at one end, as a region's mass balance does), and the forward sweep of a border
 //! column starts at its first non-zero row.
@@ -595,7 +595,7 @@ impl BorderedLu {
                 _ => d + border_pos[r] * m + border_pos[c],
             })
             .collect();
-        let slots = Slots::new(entries, slots);
+        let slots = Slots::new(n, entries, slots);
         let same_flank_bands = bs.iter().all(|b| b.n == bs[0].n && (b.kl, b.ku) == (3, 3));
         Ok(Self {
             n,
@@ -616,15 +616,18 @@ impl BorderedLu {
         self.n
     }
 
-    /// Zero the values and return a sink replaying the recorded sequence into the scaled
-    /// matrix `diag(row_scale_inv) J diag(col_scale)` (both of length [`Self::dim`]).
-    pub fn writer<'a>(
-        &'a mut self,
-        row_scale_inv: &'a [f64],
-        col_scale: &'a [f64],
-    ) -> SlotWriter<'a> {
+    /// The scales of the next writers: they write the scaled matrix
+    /// `diag(row_scale_inv) J diag(col_scale)` (both of length [`Self::dim`]; 1 until
+    /// set).
+    pub fn set_scales(&mut self, row_scale_inv: &[f64], col_scale: &[f64]) {
+        self.slots.set_scales(row_scale_inv, col_scale);
+    }
+
+    /// Zero the values and return a sink replaying the recorded sequence into the matrix,
+    /// scaled as [`Self::set_scales`] says.
+    pub fn writer(&mut self) -> SlotWriter<'_> {
         self.vals.fill(0.0);
-        self.slots.writer(&mut self.vals, row_scale_inv, col_scale)
+        self.slots.writer(&mut self.vals)
     }
 
     /// Factorise: bands, `W = A^-1 B`, and the dense Schur complement.
@@ -800,7 +803,8 @@ mod tests {
         let cs: Vec<f64> = (0..n).map(|i| 10f64.powi((i % 5) as i32 - 2)).collect();
         let rs_inv: Vec<f64> = rs.iter().map(|v| 1.0 / v).collect();
         {
-            let mut w = lu.writer(&rs_inv, &cs);
+            lu.set_scales(&rs_inv, &cs);
+            let mut w = lu.writer();
             for (&(r, c), &v) in entries.iter().zip(values) {
                 w.add(r, c, v);
                 dense.add(r, c, v);

@@ -2,7 +2,8 @@
 //! Numerical Recipes `lnsrch`) on a scaled system, with the sparse LU of [`super::sparse`].
 //!
 //! The system is solved in normalised form (thesis 2.3.1): unknowns divided by their
-//! scales `u`, residual rows by their scales `s`, so one tolerance fits every row. Each
+//! scales `u`, residual rows by their scales `s`, so one tolerance fits every row (the
+//! matrix itself is scaled by those scales rounded down to powers of two). Each
 //! iterate is projected onto the physical set (the system's `project`), which keeps oil
 //! fractions in [0, 1] and pressures positive.
 
@@ -62,10 +63,16 @@ impl Linear {
             Linear::Bordered(l) => l.dim(),
         }
     }
-    fn writer<'a>(&'a mut self, row_inv: &'a [f64], col: &'a [f64]) -> SlotWriter<'a> {
+    fn set_scales(&mut self, row_inv: &[f64], col: &[f64]) {
         match self {
-            Linear::Sparse(l) => l.writer(row_inv, col),
-            Linear::Bordered(l) => l.writer(row_inv, col),
+            Linear::Sparse(l) => l.set_scales(row_inv, col),
+            Linear::Bordered(l) => l.set_scales(row_inv, col),
+        }
+    }
+    fn writer(&mut self) -> SlotWriter<'_> {
+        match self {
+            Linear::Sparse(l) => l.writer(),
+            Linear::Bordered(l) => l.writer(),
         }
     }
     fn factorise(&mut self) -> Result<(), LinearError> {
@@ -199,10 +206,31 @@ pub struct Newton {
     y_trial: Vec<f64>,
     u: Vec<f64>,
     s: Vec<f64>,
-    /// `1 / s`: the Jacobian is scaled as it is written.
+    /// `1 / s`: the residual's norms.
     s_inv: Vec<f64>,
+    /// `1 / u`: the correction's norm.
+    u_inv: Vec<f64>,
+    /// The scales the Jacobian is written with (see [`power_of_two_at_most`]): `u` and
+    /// `1 / s` rounded down to powers of two.
+    matrix_u: Vec<f64>,
+    matrix_s_inv: Vec<f64>,
     /// Print every iteration to stderr (`RINGPACK_DEBUG_NEWTON` set when created).
     debug: bool,
+}
+
+/// The largest power of two not above `x` (`x` itself where that is not a normal
+/// number). The Jacobian is scaled by these instead of the scales themselves: scaling by
+/// a power of two is exact, and the rounded scales stay the same from one solve to the
+/// next while a scale moves within a factor of two, so the matrix entries' scales
+/// ([`super::sparse::Slots`]) are rarely recomputed (they were at every solve, 5 % of a
+/// cycle's time).
+fn power_of_two_at_most(x: f64) -> f64 {
+    let q = f64::from_bits(x.to_bits() & !((1u64 << 52) - 1));
+    if q.is_normal() {
+        q
+    } else {
+        x
+    }
 }
 
 /// Max norm of the residual `r` scaled by `s_inv` (the reciprocals of the residual
@@ -218,6 +246,23 @@ fn max_norm(r: &[f64], s_inv: &[f64]) -> (f64, usize) {
         }
     }
     (m, at)
+}
+
+/// `max |a_k b_k|` (a NaN product is passed over, as `f64::max` does), in four
+/// independent running maxima: one chain of `max` was 4 % of a cycle's time, bound by
+/// its latency.
+fn max_abs_product(a: &[f64], b: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        m[0] = m[0].max((x * y).abs());
+    }
+    for (x, y) in ca.zip(cb) {
+        for i in 0..4 {
+            m[i] = m[i].max((x[i] * y[i]).abs());
+        }
+    }
+    m.into_iter().fold(0.0, f64::max)
 }
 
 /// Half the squared 2-norm of `r` scaled by `s_inv`.
@@ -244,6 +289,9 @@ impl Newton {
             u: Vec::new(),
             s: Vec::new(),
             s_inv: Vec::new(),
+            u_inv: Vec::new(),
+            matrix_u: Vec::new(),
+            matrix_s_inv: Vec::new(),
             debug: std::env::var_os("RINGPACK_DEBUG_NEWTON").is_some(),
         }
     }
@@ -269,6 +317,9 @@ impl Newton {
         self.u = vec![1.0; n];
         self.s = vec![1.0; n];
         self.s_inv = vec![1.0; n];
+        self.u_inv = vec![1.0; n];
+        self.matrix_u = vec![1.0; n];
+        self.matrix_s_inv = vec![1.0; n];
         let mut rec = PatternRecorder::default();
         sys.eval(y, &mut self.r, &mut rec)
             .map_err(|e| NewtonError::Eval(e.to_string()))?;
@@ -294,7 +345,7 @@ impl Newton {
     ) -> Result<(), NewtonError> {
         let t = Instant::now();
         let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        let mut w = lu.writer(&self.s_inv, &self.u);
+        let mut w = lu.writer();
         let r = if into_trial {
             &mut self.r_trial
         } else {
@@ -322,13 +373,13 @@ impl Newton {
             self.stats.factorisation += t.elapsed();
             self.factored = true;
         }
-        for (v, si) in b.iter_mut().zip(&self.s_inv) {
+        for (v, si) in b.iter_mut().zip(&self.matrix_s_inv) {
             *v *= si;
         }
         let t = Instant::now();
         lu.solve_in_place(b)?;
         self.stats.solve += t.elapsed();
-        for (v, u) in b.iter_mut().zip(&self.u) {
+        for (v, u) in b.iter_mut().zip(&self.matrix_u) {
             *v *= u;
         }
         Ok(())
@@ -347,14 +398,19 @@ impl Newton {
         self.stats.assembly += t.elapsed();
         res.map_err(|e| NewtonError::Eval(e.to_string()))?;
         let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        for ((d, r), si) in self.dy.iter_mut().zip(&self.r_trial).zip(&self.s_inv) {
+        for ((d, r), si) in self
+            .dy
+            .iter_mut()
+            .zip(&self.r_trial)
+            .zip(&self.matrix_s_inv)
+        {
             *d = -r * si;
         }
         let t = Instant::now();
         lu.solve_in_place(&mut self.dy)?;
         self.stats.solve += t.elapsed();
         self.stats.chord_iterations += 1;
-        for ((v, d), u) in y.iter_mut().zip(&self.dy).zip(&self.u) {
+        for ((v, d), u) in y.iter_mut().zip(&self.dy).zip(&self.matrix_u) {
             *v += d * u;
         }
         sys.project(y);
@@ -374,6 +430,18 @@ impl Newton {
         sys.scales(y, &mut self.u, &mut self.s);
         for (i, s) in self.s_inv.iter_mut().zip(&self.s) {
             *i = 1.0 / s;
+        }
+        for (i, u) in self.u_inv.iter_mut().zip(&self.u) {
+            *i = 1.0 / u;
+        }
+        for (q, s) in self.matrix_s_inv.iter_mut().zip(&self.s_inv) {
+            *q = power_of_two_at_most(*s);
+        }
+        for (q, u) in self.matrix_u.iter_mut().zip(&self.u) {
+            *q = power_of_two_at_most(*u);
+        }
+        if let Some(lu) = self.lu.as_mut() {
+            lu.set_scales(&self.matrix_s_inv, &self.matrix_u);
         }
         self.eval_with_jacobian(sys, y, false)?;
         let mut f = half_sq(&self.r, &self.s_inv);
@@ -420,7 +488,9 @@ impl Newton {
             // this iteration's correction, scaled max norm
             let mut step_norm;
             loop {
-                // Newton direction in scaled variables: J_s dx = -r_s, dy = u dx.
+                // Newton direction in scaled variables: J_q dz = -r_q (the Jacobian and
+                // residual scaled by the matrix scales q), dy = q_u dz; the norm is taken
+                // of dx = dy / u.
                 let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
                 if !self.factored {
                     let t = Instant::now();
@@ -429,17 +499,16 @@ impl Newton {
                     self.stats.factorisations += 1;
                     self.stats.factorisation += t.elapsed();
                 }
-                for ((d, r), si) in self.dy.iter_mut().zip(&self.r).zip(&self.s_inv) {
+                for ((d, r), si) in self.dy.iter_mut().zip(&self.r).zip(&self.matrix_s_inv) {
                     *d = -r * si;
                 }
                 let t = Instant::now();
                 lu.solve_in_place(&mut self.dy)?;
                 self.stats.solve += t.elapsed();
-                step_norm = 0.0f64;
-                for (d, u) in self.dy.iter_mut().zip(&self.u) {
-                    step_norm = step_norm.max(d.abs());
-                    *d *= u;
+                for (d, q) in self.dy.iter_mut().zip(&self.matrix_u) {
+                    *d *= q;
                 }
+                step_norm = max_abs_product(&self.dy, &self.u_inv);
                 // converged when the correction is below the tolerance (thesis eq. 2.40),
                 // or when the contraction rate `theta` of the last two full steps says
                 // that what this one leaves is: `theta / (1 - theta) |dx| < tol`
@@ -594,6 +663,28 @@ impl Newton {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn matrix_scales_are_the_powers_of_two_at_or_below() {
+        assert_eq!(power_of_two_at_most(1.0), 1.0);
+        assert_eq!(power_of_two_at_most(3.9e5), 262_144.0);
+        assert_eq!(power_of_two_at_most(0.7), 0.5);
+        assert_eq!(power_of_two_at_most(1e-9), 2f64.powi(-30));
+        // not normal: passed through
+        assert_eq!(power_of_two_at_most(0.0), 0.0);
+        assert_eq!(power_of_two_at_most(f64::INFINITY), f64::INFINITY);
+    }
+
+    #[test]
+    fn max_abs_product_sees_every_lane_and_the_remainder() {
+        let b = [1.0; 7];
+        for k in 0..7 {
+            let mut a = [0.5; 7];
+            a[k] = -3.0;
+            assert_eq!(max_abs_product(&a, &b), 3.0, "largest at {k}");
+        }
+        assert_eq!(max_abs_product(&[], &[]), 0.0);
+    }
 
     /// x^2 - 2 = 0, y^3 - x = 0, with y kept >= 0.
     struct Toy;

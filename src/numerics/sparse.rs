@@ -72,6 +72,7 @@ impl SparseLu {
             col_ptr[c + 1] += col_ptr[c];
         }
         let slot = Slots::new(
+            n,
             entries,
             entries
                 .iter()
@@ -120,17 +121,19 @@ impl SparseLu {
         self.row_idx.len()
     }
 
+    /// The scales of the next writers: they write the scaled matrix
+    /// `diag(row_scale_inv) J diag(col_scale)` (both of length [`Self::dim`]; 1 until
+    /// set).
+    pub fn set_scales(&mut self, row_scale_inv: &[f64], col_scale: &[f64]) {
+        self.slot.set_scales(row_scale_inv, col_scale);
+    }
+
     /// Zero the values and return a sink that replays the recorded call sequence into the
-    /// scaled matrix `diag(row_scale_inv) J diag(col_scale)` (both of length
-    /// [`Self::dim`]).
-    pub fn writer<'a>(
-        &'a mut self,
-        row_scale_inv: &'a [f64],
-        col_scale: &'a [f64],
-    ) -> SlotWriter<'a> {
+    /// matrix, scaled as [`Self::set_scales`] says.
+    pub fn writer(&mut self) -> SlotWriter<'_> {
         self.values.fill(0.0);
         self.factorised = false;
-        self.slot.writer(&mut self.values, row_scale_inv, col_scale)
+        self.slot.writer(&mut self.values)
     }
 
     /// Numeric LU of the current values (the symbolic analysis is reused).
@@ -185,48 +188,114 @@ impl SparseLu {
 }
 
 /// The value slot of every entry of a recorded `add` sequence, and the scale each is
-/// written with: `row_scale_inv[row] col_scale[col]`, recomputed only when the scales
-/// change (once per Newton solve), so that replaying an evaluation is one multiply-add
-/// per entry. Shared by [`SparseLu`] and [`super::bordered::BorderedLu`].
+/// written with: `row_scale_inv[row] col_scale[col]`, kept from one [`Self::set_scales`]
+/// to the next and recomputed only for the entries of the rows and columns whose scales
+/// changed (Newton passes powers of two, which stay the same over most solves), so that
+/// replaying an evaluation is one multiply-add per entry. Shared by [`SparseLu`] and
+/// [`super::bordered::BorderedLu`].
 #[derive(Debug, Clone)]
 pub(crate) struct Slots {
     /// `(row, col)` of every entry, in call order.
     entries: Vec<(usize, usize)>,
     /// `(slot, scale)` of every entry, in call order.
     scaled: Vec<(usize, f64)>,
-    /// The scales `scaled` was computed with.
+    /// The entries of row `r` are `by_row[row_ptr[r]..row_ptr[r + 1]]` (indices into
+    /// `entries`); likewise by column.
+    row_ptr: Vec<usize>,
+    by_row: Vec<usize>,
+    col_ptr: Vec<usize>,
+    by_col: Vec<usize>,
+    /// The scales `scaled` was computed with (1 until the first [`Self::set_scales`]).
     row_scale_inv: Vec<f64>,
     col_scale: Vec<f64>,
+    /// Scratch of [`Self::set_scales`]: the rows and columns whose scale changed.
+    changed_rows: Vec<usize>,
+    changed_cols: Vec<usize>,
+}
+
+/// `(ptr, idx)` such that the entries with `key(entry) == k` are
+/// `idx[ptr[k]..ptr[k + 1]]` (entries in call order within each key).
+fn group_by(
+    n: usize,
+    entries: &[(usize, usize)],
+    key: impl Fn(&(usize, usize)) -> usize,
+) -> (Vec<usize>, Vec<usize>) {
+    let mut ptr = vec![0usize; n + 1];
+    for e in entries {
+        ptr[key(e) + 1] += 1;
+    }
+    for k in 0..n {
+        ptr[k + 1] += ptr[k];
+    }
+    let mut next = ptr.clone();
+    let mut idx = vec![0usize; entries.len()];
+    for (i, e) in entries.iter().enumerate() {
+        let k = key(e);
+        idx[next[k]] = i;
+        next[k] += 1;
+    }
+    (ptr, idx)
 }
 
 impl Slots {
-    /// Slots `slots[k]` for the entries `entries[k]`, unscaled until the first writer.
-    pub(crate) fn new(entries: &[(usize, usize)], slots: Vec<usize>) -> Self {
+    /// Slots `slots[k]` for the entries `entries[k]` of an `n x n` matrix, unscaled until
+    /// the first [`Self::set_scales`].
+    pub(crate) fn new(n: usize, entries: &[(usize, usize)], slots: Vec<usize>) -> Self {
+        let (row_ptr, by_row) = group_by(n, entries, |&(r, _)| r);
+        let (col_ptr, by_col) = group_by(n, entries, |&(_, c)| c);
         Self {
             entries: entries.to_vec(),
             scaled: slots.into_iter().map(|s| (s, 1.0)).collect(),
-            row_scale_inv: Vec::new(),
-            col_scale: Vec::new(),
+            row_ptr,
+            by_row,
+            col_ptr,
+            by_col,
+            row_scale_inv: vec![1.0; n],
+            col_scale: vec![1.0; n],
+            changed_rows: Vec::with_capacity(n),
+            changed_cols: Vec::with_capacity(n),
         }
     }
 
-    /// A writer into `values` with the given scales (recomputing the entries' scales if
-    /// they are not those of the last writer).
-    pub(crate) fn writer<'a>(
-        &'a mut self,
-        values: &'a mut [f64],
-        row_scale_inv: &[f64],
-        col_scale: &[f64],
-    ) -> SlotWriter<'a> {
-        if self.row_scale_inv != row_scale_inv || self.col_scale != col_scale {
-            self.row_scale_inv.clear();
-            self.row_scale_inv.extend_from_slice(row_scale_inv);
-            self.col_scale.clear();
-            self.col_scale.extend_from_slice(col_scale);
-            for ((_, scale), &(r, c)) in self.scaled.iter_mut().zip(&self.entries) {
-                *scale = row_scale_inv[r] * col_scale[c];
+    /// The scales of the next writers: entries are written as
+    /// `value row_scale_inv[row] col_scale[col]` (both of length `n`). Only the entries of
+    /// rows and columns whose scale differs from the last call's are recomputed.
+    pub(crate) fn set_scales(&mut self, row_scale_inv: &[f64], col_scale: &[f64]) {
+        // store every new scale first, then recompute the entries of what changed (an
+        // entry in a changed row and a changed column is recomputed twice, to the same
+        // value)
+        fn update(old: &mut [f64], new: &[f64], changed: &mut Vec<usize>) {
+            changed.clear();
+            for (k, (o, &v)) in old.iter_mut().zip(new).enumerate() {
+                if o.to_bits() != v.to_bits() {
+                    *o = v;
+                    changed.push(k);
+                }
             }
         }
+        update(
+            &mut self.row_scale_inv,
+            row_scale_inv,
+            &mut self.changed_rows,
+        );
+        update(&mut self.col_scale, col_scale, &mut self.changed_cols);
+        let (rows, cols) = (&self.row_scale_inv, &self.col_scale);
+        let by_rows = self
+            .changed_rows
+            .iter()
+            .flat_map(|&r| &self.by_row[self.row_ptr[r]..self.row_ptr[r + 1]]);
+        let by_cols = self
+            .changed_cols
+            .iter()
+            .flat_map(|&c| &self.by_col[self.col_ptr[c]..self.col_ptr[c + 1]]);
+        for &k in by_rows.chain(by_cols) {
+            let (r, c) = self.entries[k];
+            self.scaled[k].1 = rows[r] * cols[c];
+        }
+    }
+
+    /// A writer into `values` with the scales of the last [`Self::set_scales`].
+    pub(crate) fn writer<'a>(&'a self, values: &'a mut [f64]) -> SlotWriter<'a> {
         SlotWriter {
             values,
             scaled: &self.scaled,
@@ -283,7 +352,7 @@ mod tests {
         }
         let mut lu = SparseLu::new(3, &rec.entries).unwrap();
         {
-            let mut w = lu.writer(&[1.0; 3], &[1.0; 3]);
+            let mut w = lu.writer();
             for &(r, c, v) in &adds {
                 w.add(r, c, v);
             }
@@ -300,11 +369,46 @@ mod tests {
     }
 
     #[test]
+    fn changed_scales_rescale_exactly_the_entries_of_their_rows_and_columns() {
+        // a 4 x 4 pattern with a duplicate entry, scales changed in one row and one column
+        let entries = [
+            (0, 0),
+            (0, 2),
+            (1, 1),
+            (2, 0),
+            (2, 2),
+            (3, 1),
+            (3, 3),
+            (2, 2),
+        ];
+        let mut slots = Slots::new(4, &entries, (0..entries.len()).collect());
+        let check = |slots: &Slots, rows: &[f64], cols: &[f64]| {
+            let mut values = vec![0.0; entries.len()];
+            let mut w = slots.writer(&mut values);
+            for &(r, c) in &entries {
+                w.add(r, c, 1.0);
+            }
+            for (k, &(r, c)) in entries.iter().enumerate() {
+                assert_eq!(values[k], rows[r] * cols[c], "entry {k} ({r}, {c})");
+            }
+        };
+        check(&slots, &[1.0; 4], &[1.0; 4]);
+        let (rows, cols) = ([0.5, 2.0, 4.0, 8.0], [3.0, 0.25, 1.0, 16.0]);
+        slots.set_scales(&rows, &cols);
+        check(&slots, &rows, &cols);
+        let (rows, cols) = ([0.5, 2.0, 32.0, 8.0], [3.0, 0.125, 1.0, 16.0]);
+        slots.set_scales(&rows, &cols);
+        assert_eq!(slots.changed_rows, [2]);
+        assert_eq!(slots.changed_cols, [1]);
+        check(&slots, &rows, &cols);
+    }
+
+    #[test]
     fn singular_matrix_is_an_error_not_a_panic() {
         let entries = [(0, 0), (1, 0)];
         let mut lu = SparseLu::new(2, &entries).unwrap();
         {
-            let mut w = lu.writer(&[1.0; 2], &[1.0; 2]);
+            let mut w = lu.writer();
             w.add(0, 0, 1.0);
             w.add(1, 0, 1.0);
         }

@@ -1122,7 +1122,8 @@ mod solver_check {
         pack.scales_into(2e-5, &y0, &mut u, &mut s);
         let s_inv: Vec<f64> = s.iter().map(|v| 1.0 / v).collect();
         {
-            let mut w = lu.writer(&s_inv, &u);
+            lu.set_scales(&s_inv, &u);
+            let mut w = lu.writer();
             sys.eval(&y0, &mut r, &mut w).unwrap();
         }
         lu.factorise().unwrap();
