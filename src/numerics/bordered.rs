@@ -23,10 +23,10 @@
 //!
 //! Storage is one flat value array (bands, their border columns `B`, the sparse border
 //! rows `C` and `D`), so that replaying an evaluation is one indexed add per entry, with
-//! the row and column scaling applied on the way in ([`BorderedLu::set_scales`], [`BorderedLu::writer`]). `C` is
-//! kept sparse (a border row touches a band either everywhere, as a ring's force does,
-//! or at one end, as a region's mass balance does), and the forward sweep of a border
-//! column starts at its first non-zero row.
+//! the row and column scaling applied on the way in ([`BorderedLu::set_scales`],
+//! [`BorderedLu::writer`]). `C` is kept sparse (a border row touches a band either
+//! everywhere, as a ring's force does, or at one end, as a region's mass balance does),
+//! and the forward sweep of a border column starts at its first non-zero row.
 
 use super::sparse::{LinearError, SlotWriter, Slots};
 use std::ops::Range;
