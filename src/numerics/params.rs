@@ -56,8 +56,8 @@ pub enum TimeScheme {
     /// TR-BDF2, second order, two implicit stages per step (far less damping of resolved
     /// oscillations than BDF2).
     TrBdf2,
-    /// ESDIRK3(2)4L[2]SA, third order, three implicit stages per step.
+    /// ESDIRK3(2)4L\[2\]SA, third order, three implicit stages per step.
     Esdirk3,
-    /// ESDIRK4(3)6L[2]SA, fourth order, five implicit stages per step.
+    /// ESDIRK4(3)6L\[2\]SA, fourth order, five implicit stages per step.
     Esdirk4,
 }

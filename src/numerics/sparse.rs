@@ -305,7 +305,7 @@ impl Slots {
 }
 
 /// Replays values into the slots recorded for a pattern, scaled on the way in: the writer
-/// of both [`SparseLu`] and [`super::bordered::BorderedLu`] (see [`Slots`]).
+/// of both [`SparseLu`] and [`super::bordered::BorderedLu`].
 pub struct SlotWriter<'a> {
     values: &'a mut [f64],
     scaled: &'a [(usize, f64)],

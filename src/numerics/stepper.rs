@@ -62,8 +62,9 @@ pub trait StepProblem: NonlinearSystem {
     type Input: Copy;
     /// Storage `S(y)` of every row, in the row's units.
     fn storage(&self, y: &[f64], s: &mut [f64]);
-    /// Prepare the step: rows balance `S(y)` against `history` (length [`Self::len`]),
-    /// with fluxes weighted by `flux_weight` seconds, at the end-of-step `input`.
+    /// Prepare the step: rows balance `S(y)` against `history` (length
+    /// [`NonlinearSystem::len`]), with fluxes weighted by `flux_weight` seconds, at the
+    /// end-of-step `input`.
     fn begin_step(&mut self, history: &[f64], flux_weight: f64, input: &Self::Input);
     /// Absolute size of each unknown below which its local error is measured absolutely
     /// (above it, relatively to the unknown's magnitude).
@@ -108,7 +109,7 @@ pub struct Esdirk {
 
 impl Eq for Esdirk {}
 
-/// ESDIRK3(2)4L[2]SA of Kennedy & Carpenter (2003, the implicit part of ARK3(2)4L[2]SA):
+/// ESDIRK3(2)4L\[2\]SA of Kennedy & Carpenter (2003, the implicit part of ARK3(2)4L\[2\]SA):
 /// third order, embedded second order, four stages (three implicit), L-stable.
 pub const ESDIRK3: Esdirk = Esdirk {
     name: "ESDIRK3(2)4L[2]SA",
@@ -137,7 +138,7 @@ pub const ESDIRK3: Esdirk = Esdirk {
     ],
 };
 
-/// ESDIRK4(3)6L[2]SA of Kennedy & Carpenter (2003, the implicit part of ARK4(3)6L[2]SA):
+/// ESDIRK4(3)6L\[2\]SA of Kennedy & Carpenter (2003, the implicit part of ARK4(3)6L\[2\]SA):
 /// fourth order, embedded third order, six stages (five implicit), L-stable.
 pub const ESDIRK4: Esdirk = Esdirk {
     name: "ESDIRK4(3)6L[2]SA",

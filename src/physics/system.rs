@@ -480,7 +480,7 @@ pub struct StepSystem<'a> {
     /// The pack.
     pub pack: &'a RingPack,
     /// What every row's storage is balanced against, in the row's units (see
-    /// [`Self::storage_into`]): for backward Euler the storage of the state at the start
+    /// [`RingPack::storage_into`]): for backward Euler the storage of the state at the start
     /// of the step, for BDF2 its two-step combination.
     pub history: Vec<f64>,
     /// Weight of the fluxes and forces in the step, s: the step length for backward
