@@ -204,9 +204,10 @@ pub struct Newton {
     r_trial: Vec<f64>,
     dy: Vec<f64>,
     y_trial: Vec<f64>,
+    /// The unknowns' scales `u`.
     u: Vec<f64>,
-    s: Vec<f64>,
-    /// `1 / s`: the residual's norms.
+    /// `1 / s`, with `s` the residual rows' scales (which the system writes here and
+    /// [`Self::solve`] inverts in place): the residual's norms.
     s_inv: Vec<f64>,
     /// `1 / u`: the correction's norm.
     u_inv: Vec<f64>,
@@ -287,7 +288,6 @@ impl Newton {
             dy: Vec::new(),
             y_trial: Vec::new(),
             u: Vec::new(),
-            s: Vec::new(),
             s_inv: Vec::new(),
             u_inv: Vec::new(),
             matrix_u: Vec::new(),
@@ -315,7 +315,6 @@ impl Newton {
         self.dy = vec![0.0; n];
         self.y_trial = vec![0.0; n];
         self.u = vec![1.0; n];
-        self.s = vec![1.0; n];
         self.s_inv = vec![1.0; n];
         self.u_inv = vec![1.0; n];
         self.matrix_u = vec![1.0; n];
@@ -363,7 +362,7 @@ impl Newton {
     /// evaluation it did not factorise).
     pub fn solve_with_last_jacobian(&mut self, b: &mut [f64]) -> Result<(), NewtonError> {
         let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        if b.len() != self.s.len() {
+        if b.len() != self.s_inv.len() {
             return Err(LinearError::NonFinite.into());
         }
         if !self.factored {
@@ -427,17 +426,13 @@ impl Newton {
         self.ensure(sys, y)?;
         self.stats.solves += 1;
         sys.project(y);
-        sys.scales(y, &mut self.u, &mut self.s);
-        for (i, s) in self.s_inv.iter_mut().zip(&self.s) {
-            *i = 1.0 / s;
+        sys.scales(y, &mut self.u, &mut self.s_inv);
+        for (si, q) in self.s_inv.iter_mut().zip(&mut self.matrix_s_inv) {
+            *si = 1.0 / *si;
+            *q = power_of_two_at_most(*si);
         }
-        for (i, u) in self.u_inv.iter_mut().zip(&self.u) {
-            *i = 1.0 / u;
-        }
-        for (q, s) in self.matrix_s_inv.iter_mut().zip(&self.s_inv) {
-            *q = power_of_two_at_most(*s);
-        }
-        for (q, u) in self.matrix_u.iter_mut().zip(&self.u) {
+        for ((u, ui), q) in self.u.iter().zip(&mut self.u_inv).zip(&mut self.matrix_u) {
+            *ui = 1.0 / u;
             *q = power_of_two_at_most(*u);
         }
         if let Some(lu) = self.lu.as_mut() {
