@@ -242,25 +242,21 @@ pub async fn run(
     let not_matched = |what: &str, topic: &str| {
         PublisherError::NotMatched(format!("{what} {}", resolver.resolve_topic(topic)))
     };
-    let mut discovered = Ok(());
-    if tokio::time::timeout_at(deadline, p_pub.wait_for_subscription(&node))
-        .await
-        .is_err()
-    {
-        discovered = Err(not_matched("no subscriber on", topics::CYLINDER_PRESSURE));
-    } else if tokio::time::timeout_at(deadline, k_pub.wait_for_subscription(&node))
-        .await
-        .is_err()
-    {
-        discovered = Err(not_matched("no subscriber on", topics::PISTON_KINEMATICS));
-    } else if let Some(s) = &rs_sub {
-        if tokio::time::timeout_at(deadline, s.wait_for_publisher(&node))
+    let discovered = async {
+        tokio::time::timeout_at(deadline, p_pub.wait_for_subscription(&node))
             .await
-            .is_err()
-        {
-            discovered = Err(not_matched("no publisher on", topics::RING_STATES));
+            .map_err(|_| not_matched("no subscriber on", topics::CYLINDER_PRESSURE))?;
+        tokio::time::timeout_at(deadline, k_pub.wait_for_subscription(&node))
+            .await
+            .map_err(|_| not_matched("no subscriber on", topics::PISTON_KINEMATICS))?;
+        if let Some(s) = &rs_sub {
+            tokio::time::timeout_at(deadline, s.wait_for_publisher(&node))
+                .await
+                .map_err(|_| not_matched("no publisher on", topics::RING_STATES))?;
         }
+        Ok(())
     }
+    .await;
     if let Err(e) = discovered {
         spin.abort();
         return Err(e);
