@@ -106,7 +106,7 @@ fn gas_only_flank_at_steady_state_is_compressible_poiseuille_flow() {
             prob.begin_step(&prev, lift(H), lift(H), dt);
             solver.solve(&mut prob, &mut y).expect("Newton converges");
         }
-        prob.evaluate(&y);
+        prob.evaluate(&y, false);
         let fe = prob.flank();
         let flux_err = max_rel(fe.faces.iter().map(|f| (f.gas, exact)));
         let oil = fe.faces.iter().fold(0.0f64, |m, f| m.max(f.oil.abs()));

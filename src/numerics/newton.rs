@@ -108,9 +108,12 @@ pub struct NewtonSettings {
     /// iterations: a residual evaluation and a triangular solve each, no Jacobian or
     /// factorisation); a full step that only decreases the residual is taken with a fresh
     /// Jacobian there, one that does not gets a fresh Jacobian at the iterate and the line
-    /// search. A solve ends only on a residual below the tolerance or on a fresh
-    /// Jacobian's small correction. Off by default (`solver.jacobian_reuse`): on the HD
-    /// baseline at 40 cells it halves the factorisations but is no faster (BENCHMARKS.md).
+    /// search. A solve ends only on a residual below the tolerance (then one correction
+    /// more with the matrix at hand) or on a fresh Jacobian's small correction; a kept
+    /// Jacobian's small correction is taken only if the residual at its end contracts.
+    /// On in the example files (`solver.jacobian_reuse`): on the HD baseline at 40 cells
+    /// 6 factorisations a step instead of 14 and about 15 % less time, with the same
+    /// accuracy and tighter mass balances (BENCHMARKS.md).
     pub reuse_jacobian: bool,
 }
 
@@ -384,6 +387,34 @@ impl Newton {
         Ok(())
     }
 
+    /// The correction `y -= J^-1 r` with `r` the residual already in `self.r` (evaluated
+    /// at `y`) and the Jacobian in `lu`, factorised here if it is not yet; no evaluation.
+    fn correct<P: NonlinearSystem>(
+        &mut self,
+        sys: &mut P,
+        y: &mut [f64],
+    ) -> Result<(), NewtonError> {
+        let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
+        if !self.factored {
+            let t = Instant::now();
+            lu.factorise()?;
+            self.factored = true;
+            self.stats.factorisations += 1;
+            self.stats.factorisation += t.elapsed();
+        }
+        for ((d, r), si) in self.dy.iter_mut().zip(&self.r).zip(&self.matrix_s_inv) {
+            *d = -r * si;
+        }
+        let t = Instant::now();
+        lu.solve_in_place(&mut self.dy)?;
+        self.stats.solve += t.elapsed();
+        for ((v, d), u) in y.iter_mut().zip(&self.dy).zip(&self.matrix_u) {
+            *v += d * u;
+        }
+        sys.project(y);
+        Ok(())
+    }
+
     /// One chord correction at `y` with the factorisation in `lu`: the residual there
     /// (without Jacobian) and `y -= J^-1 r`.
     fn polish<P: NonlinearSystem>(
@@ -392,28 +423,12 @@ impl Newton {
         y: &mut [f64],
     ) -> Result<(), NewtonError> {
         let t = Instant::now();
-        let res = sys.eval(y, &mut self.r_trial, &mut NoJacobian);
+        let res = sys.eval(y, &mut self.r, &mut NoJacobian);
         self.stats.evaluations += 1;
         self.stats.assembly += t.elapsed();
         res.map_err(|e| NewtonError::Eval(e.to_string()))?;
-        let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        for ((d, r), si) in self
-            .dy
-            .iter_mut()
-            .zip(&self.r_trial)
-            .zip(&self.matrix_s_inv)
-        {
-            *d = -r * si;
-        }
-        let t = Instant::now();
-        lu.solve_in_place(&mut self.dy)?;
-        self.stats.solve += t.elapsed();
         self.stats.chord_iterations += 1;
-        for ((v, d), u) in y.iter_mut().zip(&self.dy).zip(&self.matrix_u) {
-            *v += d * u;
-        }
-        sys.project(y);
-        Ok(())
+        self.correct(sys, y)
     }
 
     /// Solve `R(y) = 0` starting from `y` (overwritten with the solution). Returns the
@@ -468,6 +483,13 @@ impl Newton {
                 );
             }
             if norm < tol {
+                if it > 0 {
+                    // one correction more from this residual (and the Jacobian at hand):
+                    // what the residual test lets through would otherwise stay in the
+                    // rows as a mass defect (the ESDIRK4 gas balance 5e-10 a cycle
+                    // without it, 2e-10 with it; with a kept Jacobian 2e-8 and 5e-11)
+                    self.correct(sys, y)?;
+                }
                 return Ok(it);
             }
             it += 1;
@@ -514,17 +536,14 @@ impl Newton {
                         let theta = step_norm / prev;
                         theta < CONVERGED_RATE && theta / (1.0 - theta) * step_norm < tol
                     });
-                if step_norm < tol || contracted {
-                    if !fresh {
-                        // a kept Jacobian's small step says little about the residual:
-                        // rows whose scaled Jacobian is large (the end cells' gas rows) can
-                        // keep a residual far above the tolerance that the stale matrix
-                        // maps to a tiny step (seen: 1e-5 left with a step of 5e-11, and
-                        // the gas balance 25x worse). A fresh Jacobian, and the step again.
-                        self.eval_with_jacobian(sys, &*y, false)?;
-                        fresh = true;
-                        continue;
-                    }
+                // a kept Jacobian's small step says little about the residual: rows whose
+                // scaled Jacobian is large can keep a residual far above the tolerance
+                // that the stale matrix maps to a tiny step (seen: 1e-5 left with a step
+                // of 5e-11, and the gas balance 25x worse). Such a step is taken only if
+                // the residual at its end contracts (the solve then ends on the residual
+                // test), else a fresh Jacobian and the step again.
+                let small_chord = !fresh && step_norm < tol;
+                if (step_norm < tol || contracted) && fresh {
                     // thesis eq. 2.40: converged when the scaled correction is below the
                     // tolerance (the residual criterion above is the other half); this
                     // also ends the iteration when the residual sits at its round-off
@@ -569,6 +588,11 @@ impl Newton {
                     fresh = false;
                     last_full_step = None;
                     continue 'iterations;
+                }
+                if small_chord {
+                    self.eval_with_jacobian(sys, &*y, false)?;
+                    fresh = true;
+                    continue;
                 }
                 if fresh || f_trial <= f * (1.0 - 2e-4) {
                     // the line search takes it from here, its first trial known
@@ -775,6 +799,23 @@ mod tests {
         assert_eq!(n.stats.factorisations, 3, "{:?}", n.stats);
         assert_eq!(n.stats.chord_iterations, 1);
         assert_eq!(it, 4);
+    }
+
+    #[test]
+    fn a_solve_ending_on_the_residual_test_takes_one_correction_more() {
+        // from 1.5 at tolerance 1e-5: the second iterate 1.4142157 has the residual
+        // 6.0e-6 (and is 2.1e-6 off); the correction from that residual, with the
+        // Jacobian evaluated there, leaves about 1.6e-12
+        let mut n = Newton::new(NewtonSettings {
+            tolerance: 1e-5,
+            ..Default::default()
+        });
+        let mut y = [1.5];
+        let it = n.solve(&mut Sqrt2, &mut y).unwrap();
+        assert!((y[0] - 2f64.sqrt()).abs() < 1e-11, "{}", y[0] - 2f64.sqrt());
+        assert_eq!(it, 2);
+        assert_eq!(n.stats.factorisations, 3, "{:?}", n.stats);
+        assert_eq!(n.stats.evaluations, 3, "{:?}", n.stats);
     }
 
     #[test]

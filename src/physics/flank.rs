@@ -166,9 +166,12 @@ impl FlankFluids {
 /// before their stores had retired (a store-forwarding stall; in a loop evaluating one
 /// state the residual took three times as long, in a run the gain is far smaller, see
 /// BENCHMARKS.md).
+///
+/// With `PARTIALS` false only the fluxes are computed and the partials are zero (a
+/// residual-only evaluation: the partials were half of a face's cost).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn face_flux(
+fn face_flux<const PARTIALS: bool>(
     k: &FaceCoefficients,
     pl: f64,
     phil: f64,
@@ -196,6 +199,13 @@ fn face_flux(
     let sum = pl + pr;
     let oil = co * ao;
     let gas = cg * ag * sum;
+    if !PARTIALS {
+        return Face {
+            oil,
+            gas,
+            ..Face::default()
+        };
+    }
     // d/dh of h^3 c is 3 h^2 c
     let doil_dh = 3.0 * h2 * k.oil * ao;
     let dgas_dh = 3.0 * h2 * k.gas * ag * sum;
@@ -252,8 +262,29 @@ pub struct FlankBoundary {
 
 impl FlankEval {
     /// Evaluate clearances and fluxes. `p` and `phi` are read through `cell(j) -> (p, phi)`.
+    /// With `partials` false the faces' partials are left zero (a residual-only
+    /// evaluation).
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
+        &mut self,
+        geom: &FlankGeometry,
+        fluids: &FlankFluids,
+        h_min: f64,
+        lift_m: f64,
+        twist_rad: f64,
+        bc: &FlankBoundary,
+        partials: bool,
+        cell: impl Fn(usize) -> (f64, f64),
+    ) {
+        if partials {
+            self.evaluate_with::<true>(geom, fluids, h_min, lift_m, twist_rad, bc, cell);
+        } else {
+            self.evaluate_with::<false>(geom, fluids, h_min, lift_m, twist_rad, bc, cell);
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_with<const PARTIALS: bool>(
         &mut self,
         geom: &FlankGeometry,
         fluids: &FlankFluids,
@@ -282,13 +313,13 @@ impl FlankEval {
             let (pl, fl) = cell(k - 1);
             let (pr, fr) = cell(k);
             let hf = 0.5 * (self.h[k - 1] + self.h[k]);
-            self.faces[k] = face_flux(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
+            self.faces[k] = face_flux::<PARTIALS>(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
         }
         // ID end: ghost on the left.
         let (p0, f0) = cell(0);
         let h0 = self.h[0];
         let (g0, dg0) = ghost_phi(bc.reservoir_id_m, h0);
-        let mut face = face_flux(&end, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
+        let mut face = face_flux::<PARTIALS>(&end, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
         face.d_oil[slot::HR] += face.d_oil[slot::FL] * dg0;
         face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
         face.d_oil[slot::FL] = 0.0;
@@ -298,7 +329,7 @@ impl FlankEval {
         let (pn, fnn) = cell(n - 1);
         let hn = self.h[n - 1];
         let (gn, dgn) = ghost_phi(bc.reservoir_od_m, hn);
-        let mut face = face_flux(&end, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
+        let mut face = face_flux::<PARTIALS>(&end, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
         face.d_oil[slot::HL] += face.d_oil[slot::FR] * dgn;
         face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
         face.d_oil[slot::FR] = 0.0;
@@ -543,8 +574,9 @@ impl FlankProblem {
         &self.eval
     }
 
-    /// Evaluate clearances and fluxes at `y` (without assembling rows).
-    pub fn evaluate(&mut self, y: &[f64]) {
+    /// Evaluate clearances and fluxes at `y` (without assembling rows), with the faces'
+    /// partials if `partials`.
+    pub fn evaluate(&mut self, y: &[f64], partials: bool) {
         self.eval.evaluate(
             &self.geometry,
             &self.fluids,
@@ -552,6 +584,7 @@ impl FlankProblem {
             self.pose.lift_m,
             self.pose.twist_rad,
             &self.boundary,
+            partials,
             |j| (y[Self::pressure_col(j)], y[Self::oil_fraction_col(j)]),
         );
     }
@@ -559,7 +592,7 @@ impl FlankProblem {
     /// Residual (physical units, as the coupled system's cell rows) at `y`, and Jacobian
     /// entries into `jac`.
     pub fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) {
-        self.evaluate(y);
+        self.evaluate(y, jac.wants_jacobian());
         let rows = CellRows {
             geometry: &self.geometry,
             eval: &self.eval,
@@ -715,7 +748,7 @@ mod tests {
             let coefficients = fl.face_coefficients(1e-4);
             // (p_L, phi_L, p_R, phi_R, h_L, h_R) -> the face between them
             let at = |v: &[f64; 6]| {
-                face_flux(
+                face_flux::<true>(
                     &coefficients,
                     v[0],
                     v[1],
@@ -728,6 +761,10 @@ mod tests {
             };
             let vars = [pl, phil, pr, phir, h, h];
             let base = at(&vars);
+            // without partials: the same fluxes to the bit, partials zero
+            let bare = face_flux::<false>(&coefficients, pl, phil, pr, phir, h, 0.5, 0.5);
+            assert_eq!((bare.oil, bare.gas), (base.oil, base.gas));
+            assert_eq!((bare.d_oil, bare.d_gas), ([0.0; 6], [0.0; 6]));
             for k in 0..6 {
                 let step = if k % 2 == 0 && k < 4 {
                     1.0

@@ -14,8 +14,8 @@
 
 use super::assembly::Sink;
 use super::flank::{
-    cell_storage, slot, smooth_floor, CellRows, FlankBoundary, FlankColumns, FlankEval,
-    FlankFluids, PHI_SLACK,
+    cell_storage, gas_conductance, slot, smooth_floor, CellRows, FlankBoundary, FlankColumns,
+    FlankEval, FlankFluids, PHI_SLACK,
 };
 use super::geometry::{land_volume_m3, RingGeometry};
 use super::layout::{Layout, Region, Side};
@@ -59,6 +59,15 @@ impl Default for Scales {
 
 /// Smallest pressure an iterate may take, Pa (projection inside Newton).
 pub const MIN_PRESSURE_PA: f64 = 1e-3;
+
+/// Share of a flank gas row's pressure sensitivity in its residual scale (see
+/// [`RingPack::scales_into`]). With Newton's tolerance of 1e-10 the residual test then
+/// asks for 1e-14 of what a change of one pressure scale does to the row: some 50
+/// roundings of the pressure, above the floor of a few roundings that a Newton step
+/// can reach, and tight enough for the mass balances (the whole sensitivity, a share of
+/// 1, left the BDF2 gas balance at 7e-6 a cycle; 1e-3 at 1.2e-9, over the 1e-9 of
+/// `tests/conservation.rs`).
+const GAS_ROW_SENSITIVITY_SHARE: f64 = 1e-4;
 
 /// Floor of the groove gas volume as a fraction of the groove-back volume (closure: an
 /// overfilled groove keeps a sliver of gas so its pressure stays defined).
@@ -401,10 +410,26 @@ impl RingPack {
     /// Scales of the unknowns and of the residual rows for a step of `dt` seconds near
     /// state `y`. Pressure scales are `max(p_0, p)`, so that the tolerance is relative
     /// for pressures above `p_0` (the residual's round-off grows with the pressure).
+    ///
+    /// A flank cell's gas row scale is the larger of its storage scale and
+    /// [`GAS_ROW_SENSITIVITY_SHARE`] of its sensitivity to the pressures it couples to
+    /// (`dt d(flux)/dp` of its two faces, with the larger of the two cells' gas
+    /// conductance and pressure, times the pressure scale); a region's the larger of its
+    /// storage scale and that share of the flank end faces that open to it. A wide-open
+    /// flank conducts so well that one rounding of a cell pressure moved its rows by ~1e-9
+    /// of their storage scale: a floor no Newton step could go below, so the residual test
+    /// never ended those solves, and a kept Jacobian's iterations were refreshed for
+    /// nothing (BENCHMARKS.md).
     pub fn scales_into(&self, dt: f64, y: &[f64], unknown: &mut [f64], residual: &mut [f64]) {
         let l = &self.layout;
         let p0 = self.scales.pressure_pa;
         let h0 = self.scales.clearance_m;
+        let hmin = self.params.contact.min_clearance_m;
+        for k in 0..l.n_regions() {
+            unknown[l.region(k)] = p0;
+            residual[l.region(k)] =
+                p0 * self.region_volume_m3[k] / self.rt(self.region_temperature_k[k]);
+        }
         for (i, g) in self.rings.iter().enumerate() {
             let a0 = h0 / g.width_m;
             unknown[l.lift(i)] = h0;
@@ -419,22 +444,57 @@ impl RingPack {
             unknown[l.groove_oil(i)] = v0;
             residual[l.groove_oil(i)] = v0;
             let rt = self.rt(g.groove_temperature_k);
+            let (z, a) = (y[l.lift(i)], y[l.twist(i)]);
             for side in Side::BOTH {
                 let f = g.flank(side);
-                for j in 0..f.cells() {
+                let n = f.cells();
+                // dt / (24 mu R T d) for the inner faces (the end faces: d = dx / 2)
+                let k = dt / (24.0 * g.gas_viscosity_pa_s * rt * f.dx_m);
+                let cell = |j: usize| {
+                    let p = y[l.cell_pressure(i, side, j)];
+                    let phi = y[l.cell_oil_fraction(i, side, j)];
+                    let h = smooth_floor(f.clearance(j, z, a), hmin).0;
+                    (p.abs(), gas_conductance(phi).0, h)
+                };
+                // |d(flux)/dp| times the pressure's scale of a face with the larger
+                // conductance, clearance `h` and larger pressure `p` of its two sides; an
+                // end face (half the distance) with the cell's clearance, the conductance
+                // of a dry ghost (the reservoir's may be the upwind one) and the larger of
+                // the cell's and the region's pressure (if the region is an unknown)
+                let face = |kg: f64, h: f64, p: f64| k * kg * h * h * h * 2.0 * p * p0.max(p);
+                let end_face = |(p, _, h): (f64, f64, f64), region: Region| {
+                    let p_region = self.region_col(region).map_or(0.0, |c| y[c].abs());
+                    2.0 * face(1.0, h, p.max(p_region))
+                };
+                let raise = |residual: &mut [f64], region: Region, sensitivity: f64| {
+                    if let Some(row) = self.region_col(region) {
+                        let s = GAS_ROW_SENSITIVITY_SHARE * self.circumference_m * sensitivity;
+                        residual[row] = residual[row].max(s);
+                    }
+                };
+                let mut here = cell(0);
+                let mut left = end_face(here, l.groove_region(i));
+                raise(residual, l.groove_region(i), left);
+                for j in 0..n {
+                    let next = (j + 1 < n).then(|| cell(j + 1));
+                    let right = match next {
+                        Some((p, kg, h)) => face(here.1.max(kg), 0.5 * (here.2 + h), here.0.max(p)),
+                        None => end_face(here, l.region_outside(i, side)),
+                    };
                     let pc = l.cell_pressure(i, side, j);
-                    let ps = p0.max(y[pc].abs());
+                    let ps = p0.max(here.0);
                     unknown[pc] = ps;
                     unknown[l.cell_oil_fraction(i, side, j)] = 1.0;
                     residual[l.cell_oil_fraction(i, side, j)] = f.dx_m * h0;
-                    residual[pc] = f.dx_m * h0 * ps / rt;
+                    let sensitivity = GAS_ROW_SENSITIVITY_SHARE * (left + right);
+                    residual[pc] = (f.dx_m * h0 * ps / rt).max(sensitivity);
+                    match next {
+                        Some(c) => here = c,
+                        None => raise(residual, l.region_outside(i, side), right),
+                    }
+                    left = right;
                 }
             }
-        }
-        for k in 0..l.n_regions() {
-            unknown[l.region(k)] = p0;
-            residual[l.region(k)] =
-                p0 * self.region_volume_m3[k] / self.rt(self.region_temperature_k[k]);
         }
     }
 
@@ -581,8 +641,9 @@ impl<'a> StepSystem<'a> {
         }
     }
 
-    /// Evaluate every element's flux and load terms at `y` into the scratch.
-    fn evaluate_elements(&mut self, y: &[f64]) {
+    /// Evaluate every element's flux and load terms at `y` into the scratch (the flank
+    /// faces' partials only if `partials`).
+    fn evaluate_elements(&mut self, y: &[f64], partials: bool) {
         let pack = self.pack;
         let l = &pack.layout;
         let hmin = pack.params.contact.min_clearance_m;
@@ -606,7 +667,7 @@ impl<'a> StepSystem<'a> {
                     Side::Upper => &mut sc.upper,
                     Side::Lower => &mut sc.lower,
                 };
-                fe.evaluate(g.flank(side), &fluids, hmin, z, a, &bc, |j| {
+                fe.evaluate(g.flank(side), &fluids, hmin, z, a, &bc, partials, |j| {
                     (
                         y[l.cell_pressure(i, side, j)],
                         y[l.cell_oil_fraction(i, side, j)],
@@ -632,7 +693,7 @@ impl<'a> StepSystem<'a> {
         r: &mut [f64],
         jac: &mut S,
     ) -> Result<(), EvalError> {
-        self.evaluate_elements(y);
+        self.evaluate_elements(y, jac.wants_jacobian());
         let pack = self.pack;
         let l = &pack.layout;
         let dt = self.dt;
@@ -836,7 +897,7 @@ impl<'a> StepSystem<'a> {
 
     /// Outputs at state `y` (normally the converged end-of-step state).
     pub fn observe(&mut self, y: &[f64]) -> Observation {
-        self.evaluate_elements(y);
+        self.evaluate_elements(y, false);
         let pack = self.pack;
         let l = &pack.layout;
         let circ = pack.circumference_m;
@@ -1049,6 +1110,61 @@ mod tests {
             }
             assert!(worst < 1e-5);
         }
+    }
+
+    #[test]
+    fn gas_row_scales_cover_their_pressure_sensitivity() {
+        // free rings: both flanks open wide, where a row's pressure partials (times the
+        // pressures' scales) are far above its storage scale
+        let pack = RingPack::new(hd_diesel_pack(), 8);
+        let n = pack.len();
+        let l = &pack.layout;
+        let prev = state(&pack, 3, 11);
+        let y = state(&pack, 3, 12);
+        let dt = 2e-5;
+        let mut sys = StepSystem::new(&pack, &prev, dt, bc());
+        let mut r = vec![0.0; n];
+        let mut jac = DenseSink::new(n);
+        sys.eval(&y, &mut r, &mut jac).unwrap();
+        let (mut u, mut s) = (vec![0.0; n], vec![0.0; n]);
+        pack.scales_into(dt, &y, &mut u, &mut s);
+        let pressures: Vec<usize> = (0..l.n_rings)
+            .flat_map(|i| {
+                Side::BOTH
+                    .into_iter()
+                    .flat_map(move |side| (0..l.cells).map(move |j| l.cell_pressure(i, side, j)))
+            })
+            .chain((0..l.n_regions()).map(|k| l.region(k)))
+            .collect();
+        let mut widest = 0.0f64;
+        for &row in &pressures {
+            let storage = if row >= l.region(0) {
+                let k = row - l.region(0);
+                pack.scales.pressure_pa * pack.region_volume_m3[k]
+                    / pack.rt(pack.region_temperature_k[k])
+            } else {
+                0.0
+            };
+            let sensitivity = pressures
+                .iter()
+                .map(|&c| (jac.get(row, c) * u[c]).abs())
+                .fold(0.0, f64::max);
+            // the scale holds the share of the largest partial (to within a factor 2: the
+            // bound is one face's, the partial by the row's own pressure sums two)
+            let covered = s[row] / (GAS_ROW_SENSITIVITY_SHARE * sensitivity);
+            assert!(
+                covered > 0.5,
+                "{}: scale {:.3e}, largest partial x scale {sensitivity:.3e}",
+                l.describe(row),
+                s[row]
+            );
+            if storage > 0.0 {
+                widest = widest.max(sensitivity / storage);
+            }
+            widest = widest.max(sensitivity / s[row]);
+        }
+        // the case the scales are for: partials far above the storage scale (1e4 here)
+        assert!(widest > 1e3, "{widest:.3e}");
     }
 
     #[test]
