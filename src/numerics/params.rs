@@ -35,7 +35,8 @@ pub struct SolverParams {
     /// Keep a factorised Newton matrix for the next iterations of a solve while a full
     /// step with it contracts the residual (chord iterations, see
     /// [`crate::numerics::newton::NewtonSettings::reuse_jacobian`]). Optional, false if
-    /// absent: on the HD baseline it halves the factorisations but not the time
+    /// absent (a fresh Jacobian every iteration); true in the example files: on the HD
+    /// baseline 6 instead of 14 factorisations a step and about 15 % less time
     /// (BENCHMARKS.md).
     #[serde(default)]
     pub jacobian_reuse: bool,
