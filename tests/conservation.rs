@@ -64,9 +64,11 @@ fn outer_oil_in(t: &Totals) -> f64 {
 /// included) must agree.
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle() {
-    // the configuration's scheme, ESDIRK4: its stages' weights also carry the flows at
-    // the start of the step
-    conserves_over_a_cycle(|_| {});
+    // the configuration's scheme, ESDIRK4 (its stages' weights also carry the flows at
+    // the start of the step), with its chord iterations (`solver.jacobian_reuse`): a
+    // kept Jacobian's small correction must not end a Newton solve whose residual is
+    // still large (that left the gas balance at 3.7e-9)
+    conserves_over_a_cycle(|s| assert!(s.jacobian_reuse, "the example file's setting"));
 }
 
 /// The same balances with BDF2 (at its former default tolerance, 1e-3).
@@ -78,12 +80,12 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_bdf2() {
     });
 }
 
-/// The same balances with chord iterations (`solver.jacobian_reuse`): a kept Jacobian's
-/// small correction must not end a Newton solve whose residual is still large (that left
-/// the gas balance at 3.7e-9).
+/// The same balances with a fresh Jacobian on every Newton iteration: a solve that ends
+/// on the residual test must still take the correction from that residual (without it
+/// the gas balance was 5e-10 a cycle).
 #[test]
-fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_jacobian_reuse() {
-    conserves_over_a_cycle(|s| s.jacobian_reuse = true);
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_fresh_jacobians() {
+    conserves_over_a_cycle(|s| s.jacobian_reuse = false);
 }
 
 /// Run the balances with the configuration's solver settings as changed by `tweak`.
