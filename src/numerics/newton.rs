@@ -252,21 +252,30 @@ fn max_norm(r: &[f64], s_inv: &[f64]) -> (f64, usize) {
     (m, at)
 }
 
-/// `max |a_k b_k|` (a NaN product is passed over, as `f64::max` does), in four
-/// independent running maxima: one chain of `max` was 4 % of a cycle's time, bound by
-/// its latency.
-fn max_abs_product(a: &[f64], b: &[f64]) -> f64 {
+/// Scale `d` by `q` in place and return `max |d_k u_inv_k|` of the result (a NaN
+/// product is passed over, as `f64::max` does), in four independent running maxima: one
+/// chain of `max` was 4 % of a cycle's time, bound by its latency.
+fn scale_and_max_abs(d: &mut [f64], q: &[f64], u_inv: &[f64]) -> f64 {
     let mut m = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
-        m[0] = m[0].max((x * y).abs());
-    }
-    for (x, y) in ca.zip(cb) {
+    let (cd, cq, cu) = (
+        d.chunks_exact_mut(4),
+        q.chunks_exact(4),
+        u_inv.chunks_exact(4),
+    );
+    let (rq, ru) = (cq.remainder(), cu.remainder());
+    let mut rest = 0.0f64;
+    let mut cd = cd;
+    for ((x, q), u) in cd.by_ref().zip(cq).zip(cu) {
         for i in 0..4 {
-            m[i] = m[i].max((x[i] * y[i]).abs());
+            x[i] *= q[i];
+            m[i] = m[i].max((x[i] * u[i]).abs());
         }
     }
-    m.into_iter().fold(0.0, f64::max)
+    for ((x, q), u) in cd.into_remainder().iter_mut().zip(rq).zip(ru) {
+        *x *= q;
+        rest = rest.max((*x * u).abs());
+    }
+    m.into_iter().fold(rest, f64::max)
 }
 
 /// Half the squared 2-norm of `r` scaled by `s_inv`.
@@ -276,6 +285,23 @@ fn half_sq(r: &[f64], s_inv: &[f64]) -> f64 {
         .zip(s_inv)
         .map(|(v, si)| (v * si) * (v * si))
         .sum::<f64>()
+}
+
+/// [`max_norm`] and [`half_sq`] in one pass (the same values).
+fn norms(r: &[f64], s_inv: &[f64]) -> (f64, usize, f64) {
+    let mut m = 0.0;
+    let mut at = 0;
+    let mut sum = 0.0;
+    for (k, (&v, &si)) in r.iter().zip(s_inv).enumerate() {
+        let x = v * si;
+        let a = x.abs();
+        if a > m || a.is_nan() {
+            m = a;
+            at = k;
+        }
+        sum += x * x;
+    }
+    (m, at, 0.5 * sum)
 }
 
 impl Newton {
@@ -465,10 +491,14 @@ impl Newton {
         // the scaled max norm of the last full Newton step (with a fresh Jacobian, taken
         // whole): with the next one it gives the contraction rate of the iteration
         let mut last_full_step: Option<f64> = None;
+        // the max norm of `r` when it is already known (a chord iteration's trial)
+        let mut known_norm: Option<(f64, usize)> = None;
         'iterations: while newton_its < self.settings.max_iterations
             && it < CHORD_ITERATION_FACTOR * self.settings.max_iterations
         {
-            let (norm, worst) = max_norm(&self.r, &self.s_inv);
+            let (norm, worst) = known_norm
+                .take()
+                .unwrap_or_else(|| max_norm(&self.r, &self.s_inv));
             if !norm.is_finite() {
                 return Err(NewtonError::Eval(format!(
                     "non-finite residual in row {worst}"
@@ -522,10 +552,7 @@ impl Newton {
                 let t = Instant::now();
                 lu.solve_in_place(&mut self.dy)?;
                 self.stats.solve += t.elapsed();
-                for (d, q) in self.dy.iter_mut().zip(&self.matrix_u) {
-                    *d *= q;
-                }
-                step_norm = max_abs_product(&self.dy, &self.u_inv);
+                step_norm = scale_and_max_abs(&mut self.dy, &self.matrix_u, &self.u_inv);
                 // converged when the correction is below the tolerance (thesis eq. 2.40),
                 // or when the contraction rate `theta` of the last two full steps says
                 // that what this one leaves is: `theta / (1 - theta) |dx| < tol`
@@ -575,15 +602,16 @@ impl Newton {
                 let res = sys.eval(&self.y_trial, &mut self.r_trial, &mut NoJacobian);
                 self.stats.evaluations += 1;
                 self.stats.assembly += t.elapsed();
-                let (trial_norm, _) = max_norm(&self.r_trial, &self.s_inv);
+                let (trial_norm, trial_worst, trial_sq) = norms(&self.r_trial, &self.s_inv);
                 let f_trial = if res.is_ok() && trial_norm.is_finite() {
-                    half_sq(&self.r_trial, &self.s_inv)
+                    trial_sq
                 } else {
                     f64::INFINITY
                 };
                 if f_trial.is_finite() && trial_norm <= CHORD_CONTRACTION * norm {
                     y.copy_from_slice(&self.y_trial);
                     std::mem::swap(&mut self.r, &mut self.r_trial);
+                    known_norm = Some((trial_norm, trial_worst));
                     f = f_trial;
                     fresh = false;
                     last_full_step = None;
@@ -695,14 +723,27 @@ mod tests {
     }
 
     #[test]
-    fn max_abs_product_sees_every_lane_and_the_remainder() {
-        let b = [1.0; 7];
+    fn scale_and_max_abs_sees_every_lane_and_the_remainder() {
+        let (q, u) = ([2.0; 7], [0.5; 7]);
         for k in 0..7 {
-            let mut a = [0.5; 7];
-            a[k] = -3.0;
-            assert_eq!(max_abs_product(&a, &b), 3.0, "largest at {k}");
+            let mut d = [0.5; 7];
+            d[k] = -3.0;
+            assert_eq!(scale_and_max_abs(&mut d, &q, &u), 3.0, "largest at {k}");
+            assert_eq!(d[k], -6.0);
+            assert!(d.iter().enumerate().all(|(i, &v)| i == k || v == 1.0));
         }
-        assert_eq!(max_abs_product(&[], &[]), 0.0);
+        assert_eq!(scale_and_max_abs(&mut [], &[], &[]), 0.0);
+    }
+
+    #[test]
+    fn norms_are_max_norm_and_half_sq_in_one_pass() {
+        let r = [3.0, -8.0, 1.0, 0.5, -2.0];
+        let s = [1.0, 0.5, 4.0, 2.0, 1.0];
+        assert_eq!(
+            norms(&r, &s),
+            (max_norm(&r, &s).0, max_norm(&r, &s).1, half_sq(&r, &s))
+        );
+        assert_eq!(norms(&r, &s).1, 1, "the first of the largest");
     }
 
     /// x^2 - 2 = 0, y^3 - x = 0, with y kept >= 0.
