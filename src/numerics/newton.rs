@@ -257,20 +257,16 @@ fn max_norm(r: &[f64], s_inv: &[f64]) -> (f64, usize) {
 /// chain of `max` was 4 % of a cycle's time, bound by its latency.
 fn scale_and_max_abs(d: &mut [f64], q: &[f64], u_inv: &[f64]) -> f64 {
     let mut m = [0.0f64; 4];
-    let (cd, cq, cu) = (
-        d.chunks_exact_mut(4),
-        q.chunks_exact(4),
-        u_inv.chunks_exact(4),
-    );
+    let mut cd = d.chunks_exact_mut(4);
+    let (cq, cu) = (q.chunks_exact(4), u_inv.chunks_exact(4));
     let (rq, ru) = (cq.remainder(), cu.remainder());
-    let mut rest = 0.0f64;
-    let mut cd = cd;
     for ((x, q), u) in cd.by_ref().zip(cq).zip(cu) {
         for i in 0..4 {
             x[i] *= q[i];
             m[i] = m[i].max((x[i] * u[i]).abs());
         }
     }
+    let mut rest = 0.0f64;
     for ((x, q), u) in cd.into_remainder().iter_mut().zip(rq).zip(ru) {
         *x *= q;
         rest = rest.max((*x * u).abs());
@@ -517,7 +513,7 @@ impl Newton {
                     // one correction more from this residual (and the Jacobian at hand):
                     // what the residual test lets through would otherwise stay in the
                     // rows as a mass defect (the ESDIRK4 gas balance 5e-10 a cycle
-                    // without it, 2e-10 with it; with a kept Jacobian 2e-8 and 5e-11)
+                    // without it, 2e-10 with it; with a kept Jacobian 2e-8 and 1e-10)
                     self.correct(sys, y)?;
                 }
                 return Ok(it);
