@@ -300,6 +300,42 @@ fn norms(r: &[f64], s_inv: &[f64]) -> (f64, usize, f64) {
     (m, at, 0.5 * sum)
 }
 
+/// Factorise `lu` unless `factored` says it holds the factorisation already; counted
+/// and timed in `stats`.
+fn factorise_if_needed(
+    lu: &mut Linear,
+    factored: &mut bool,
+    stats: &mut NewtonStats,
+) -> Result<(), LinearError> {
+    if !*factored {
+        let t = Instant::now();
+        lu.factorise()?;
+        *factored = true;
+        stats.factorisations += 1;
+        stats.factorisation += t.elapsed();
+    }
+    Ok(())
+}
+
+/// The Newton direction in the matrix's scaled variables, `J_q dz = -r_q` (the residual
+/// `r` scaled by the row scales `s_inv`), into `dz`, with the factorised `lu`; the solve
+/// timed in `stats`.
+fn scaled_direction(
+    lu: &mut Linear,
+    dz: &mut [f64],
+    r: &[f64],
+    s_inv: &[f64],
+    stats: &mut NewtonStats,
+) -> Result<(), LinearError> {
+    for ((d, r), si) in dz.iter_mut().zip(r).zip(s_inv) {
+        *d = -r * si;
+    }
+    let t = Instant::now();
+    lu.solve_in_place(dz)?;
+    stats.solve += t.elapsed();
+    Ok(())
+}
+
 impl Newton {
     /// A solver with the given settings; the pattern is recorded at the first solve.
     pub fn new(settings: NewtonSettings) -> Self {
@@ -390,13 +426,7 @@ impl Newton {
         if b.len() != self.s_inv.len() {
             return Err(LinearError::NonFinite.into());
         }
-        if !self.factored {
-            let t = Instant::now();
-            lu.factorise()?;
-            self.stats.factorisations += 1;
-            self.stats.factorisation += t.elapsed();
-            self.factored = true;
-        }
+        factorise_if_needed(lu, &mut self.factored, &mut self.stats)?;
         for (v, si) in b.iter_mut().zip(&self.matrix_s_inv) {
             *v *= si;
         }
@@ -417,19 +447,14 @@ impl Newton {
         y: &mut [f64],
     ) -> Result<(), NewtonError> {
         let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        if !self.factored {
-            let t = Instant::now();
-            lu.factorise()?;
-            self.factored = true;
-            self.stats.factorisations += 1;
-            self.stats.factorisation += t.elapsed();
-        }
-        for ((d, r), si) in self.dy.iter_mut().zip(&self.r).zip(&self.matrix_s_inv) {
-            *d = -r * si;
-        }
-        let t = Instant::now();
-        lu.solve_in_place(&mut self.dy)?;
-        self.stats.solve += t.elapsed();
+        factorise_if_needed(lu, &mut self.factored, &mut self.stats)?;
+        scaled_direction(
+            lu,
+            &mut self.dy,
+            &self.r,
+            &self.matrix_s_inv,
+            &mut self.stats,
+        )?;
         for ((v, d), u) in y.iter_mut().zip(&self.dy).zip(&self.matrix_u) {
             *v += d * u;
         }
@@ -535,19 +560,14 @@ impl Newton {
                 // residual scaled by the matrix scales q), dy = q_u dz; the norm is taken
                 // of dx = dy / u.
                 let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-                if !self.factored {
-                    let t = Instant::now();
-                    lu.factorise()?;
-                    self.factored = true;
-                    self.stats.factorisations += 1;
-                    self.stats.factorisation += t.elapsed();
-                }
-                for ((d, r), si) in self.dy.iter_mut().zip(&self.r).zip(&self.matrix_s_inv) {
-                    *d = -r * si;
-                }
-                let t = Instant::now();
-                lu.solve_in_place(&mut self.dy)?;
-                self.stats.solve += t.elapsed();
+                factorise_if_needed(lu, &mut self.factored, &mut self.stats)?;
+                scaled_direction(
+                    lu,
+                    &mut self.dy,
+                    &self.r,
+                    &self.matrix_s_inv,
+                    &mut self.stats,
+                )?;
                 step_norm = scale_and_max_abs(&mut self.dy, &self.matrix_u, &self.u_inv);
                 // converged when the correction is below the tolerance (thesis eq. 2.40),
                 // or when the contraction rate `theta` of the last two full steps says
