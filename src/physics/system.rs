@@ -67,7 +67,7 @@ pub const MIN_PRESSURE_PA: f64 = 1e-3;
 /// can reach, and tight enough for the mass balances (the whole sensitivity, a share of
 /// 1, left the BDF2 gas balance at 7e-6 a cycle; 1e-3 at 1.2e-9, over the 1e-9 of
 /// `tests/conservation.rs`).
-const GAS_ROW_SENSITIVITY_SHARE: f64 = 1e-4;
+pub const GAS_ROW_SENSITIVITY_SHARE: f64 = 1e-4;
 
 /// Floor of the groove gas volume as a fraction of the groove-back volume (closure: an
 /// overfilled groove keeps a sliver of gas so its pressure stays defined).
