@@ -317,25 +317,6 @@ fn factorise_if_needed(
     Ok(())
 }
 
-/// The Newton direction in the matrix's scaled variables, `J_q dz = -r_q` (the residual
-/// `r` scaled by the row scales `s_inv`), into `dz`, with the factorised `lu`; the solve
-/// timed in `stats`.
-fn scaled_direction(
-    lu: &mut Linear,
-    dz: &mut [f64],
-    r: &[f64],
-    s_inv: &[f64],
-    stats: &mut NewtonStats,
-) -> Result<(), LinearError> {
-    for ((d, r), si) in dz.iter_mut().zip(r).zip(s_inv) {
-        *d = -r * si;
-    }
-    let t = Instant::now();
-    lu.solve_in_place(dz)?;
-    stats.solve += t.elapsed();
-    Ok(())
-}
-
 impl Newton {
     /// A solver with the given settings; the pattern is recorded at the first solve.
     pub fn new(settings: NewtonSettings) -> Self {
@@ -439,6 +420,21 @@ impl Newton {
         Ok(())
     }
 
+    /// The Newton direction in the matrix's scaled variables, `J_q dz = -r_q` (the
+    /// residual in `self.r` scaled by the matrix's row scales), into `self.dy`, with the
+    /// Jacobian in `lu` factorised here if it is not yet.
+    fn direction(&mut self) -> Result<(), NewtonError> {
+        let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
+        factorise_if_needed(lu, &mut self.factored, &mut self.stats)?;
+        for ((d, r), si) in self.dy.iter_mut().zip(&self.r).zip(&self.matrix_s_inv) {
+            *d = -r * si;
+        }
+        let t = Instant::now();
+        lu.solve_in_place(&mut self.dy)?;
+        self.stats.solve += t.elapsed();
+        Ok(())
+    }
+
     /// The correction `y -= J^-1 r` with `r` the residual already in `self.r` (evaluated
     /// at `y`) and the Jacobian in `lu`, factorised here if it is not yet; no evaluation.
     fn correct<P: NonlinearSystem>(
@@ -446,15 +442,7 @@ impl Newton {
         sys: &mut P,
         y: &mut [f64],
     ) -> Result<(), NewtonError> {
-        let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-        factorise_if_needed(lu, &mut self.factored, &mut self.stats)?;
-        scaled_direction(
-            lu,
-            &mut self.dy,
-            &self.r,
-            &self.matrix_s_inv,
-            &mut self.stats,
-        )?;
+        self.direction()?;
         for ((v, d), u) in y.iter_mut().zip(&self.dy).zip(&self.matrix_u) {
             *v += d * u;
         }
@@ -559,15 +547,7 @@ impl Newton {
                 // Newton direction in scaled variables: J_q dz = -r_q (the Jacobian and
                 // residual scaled by the matrix scales q), dy = q_u dz; the norm is taken
                 // of dx = dy / u.
-                let lu = self.lu.as_mut().ok_or(LinearError::NonFinite)?;
-                factorise_if_needed(lu, &mut self.factored, &mut self.stats)?;
-                scaled_direction(
-                    lu,
-                    &mut self.dy,
-                    &self.r,
-                    &self.matrix_s_inv,
-                    &mut self.stats,
-                )?;
+                self.direction()?;
                 step_norm = scale_and_max_abs(&mut self.dy, &self.matrix_u, &self.u_inv);
                 // converged when the correction is below the tolerance (thesis eq. 2.40),
                 // or when the contraction rate `theta` of the last two full steps says
@@ -841,18 +821,25 @@ mod tests {
         }
     }
 
+    /// Newton with the default settings but `tolerance` on x^2 - 2 from 1.5: the solver
+    /// (for its counts), the root found and the iterations.
+    fn sqrt2_from_1_5(tolerance: f64) -> (Newton, f64, usize) {
+        let mut n = Newton::new(NewtonSettings {
+            tolerance,
+            ..Default::default()
+        });
+        let mut y = [1.5];
+        let it = n.solve(&mut Sqrt2, &mut y).unwrap();
+        (n, y[0], it)
+    }
+
     #[test]
     fn the_contraction_rate_ends_the_solve_one_factorisation_early() {
         // from 1.5 the corrections are 8.3e-2, 2.5e-3, 2.1e-6: the third is above the
         // tolerance 1e-8, but with the rate 8.7e-4 it leaves 1.8e-9; the chord correction
         // after it takes the place of a fourth factorisation
-        let mut n = Newton::new(NewtonSettings {
-            tolerance: 1e-8,
-            ..Default::default()
-        });
-        let mut y = [1.5];
-        let it = n.solve(&mut Sqrt2, &mut y).unwrap();
-        assert!((y[0] - 2f64.sqrt()).abs() < 1e-15, "{}", y[0] - 2f64.sqrt());
+        let (n, y, it) = sqrt2_from_1_5(1e-8);
+        assert!((y - 2f64.sqrt()).abs() < 1e-15, "{}", y - 2f64.sqrt());
         assert_eq!(n.stats.factorisations, 3, "{:?}", n.stats);
         assert_eq!(n.stats.chord_iterations, 1);
         assert_eq!(it, 4);
@@ -863,13 +850,8 @@ mod tests {
         // from 1.5 at tolerance 1e-5: the second iterate 1.4142157 has the residual
         // 6.0e-6 (and is 2.1e-6 off); the correction from that residual, with the
         // Jacobian evaluated there, leaves about 1.6e-12
-        let mut n = Newton::new(NewtonSettings {
-            tolerance: 1e-5,
-            ..Default::default()
-        });
-        let mut y = [1.5];
-        let it = n.solve(&mut Sqrt2, &mut y).unwrap();
-        assert!((y[0] - 2f64.sqrt()).abs() < 1e-11, "{}", y[0] - 2f64.sqrt());
+        let (n, y, it) = sqrt2_from_1_5(1e-5);
+        assert!((y - 2f64.sqrt()).abs() < 1e-11, "{}", y - 2f64.sqrt());
         assert_eq!(it, 2);
         assert_eq!(n.stats.factorisations, 3, "{:?}", n.stats);
         assert_eq!(n.stats.evaluations, 3, "{:?}", n.stats);
