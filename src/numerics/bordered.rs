@@ -409,6 +409,42 @@ fn solve_flank_bands(bands: &[Band], vals: &[f64], x: &mut [f64]) {
     }
 }
 
+/// The block sweeps of one right-hand side through every band, cell by cell across the
+/// bands (as [`solve_flank_bands`] for the banded LU): each band's sweep is a chain of
+/// dependent 2 x 2 block operations, and the bands' chains are independent. Every band
+/// must be factorised by blocks and have the same length; `x` is the whole right-hand
+/// side.
+fn solve_blocks_together(bands: &[Band], x: &mut [f64]) {
+    let Some(cells) = bands.first().map(|b| b.n / 2) else {
+        return;
+    };
+    // forward: y_j = D'_j^-1 (b_j - L_j y_{j-1})
+    for j in 0..cells {
+        for b in bands {
+            let f = &b.blocks[j];
+            let o = b.start + 2 * j;
+            let (mut r0, mut r1) = (x[o], x[o + 1]);
+            if j > 0 {
+                let (p0, p1) = (x[o - 2], x[o - 1]);
+                r0 -= f[8] * p0 + f[9] * p1;
+                r1 -= f[10] * p0 + f[11] * p1;
+            }
+            x[o] = f[0] * r0 + f[1] * r1;
+            x[o + 1] = f[2] * r0 + f[3] * r1;
+        }
+    }
+    // backward: x_j = y_j - X_j x_{j+1}
+    for j in (0..cells.saturating_sub(1)).rev() {
+        for b in bands {
+            let f = &b.blocks[j];
+            let o = b.start + 2 * j;
+            let (n0, n1) = (x[o + 2], x[o + 3]);
+            x[o] -= f[4] * n0 + f[5] * n1;
+            x[o + 1] -= f[6] * n0 + f[7] * n1;
+        }
+    }
+}
+
 /// A pivot block `D'` of the block factorisation is refused when `|det D'|` is below this
 /// fraction of `|d00 d11| + |d01 d10|` (nearly singular: e.g. a cell full of oil, whose
 /// gas row has no pressure derivative, next to no flux).
@@ -703,7 +739,10 @@ impl BorderedLu {
             self.rs[k] = x[g];
         }
         // y_b = A_b^-1 r_b; r_s -= C_b y_b
-        if self.same_flank_bands && !self.bands.iter().any(|b| b.by_blocks) {
+        let same_len = self.bands.iter().all(|b| b.n == self.bands[0].n);
+        if same_len && self.bands.iter().all(|b| b.by_blocks) {
+            solve_blocks_together(&self.bands, x);
+        } else if self.same_flank_bands && !self.bands.iter().any(|b| b.by_blocks) {
             solve_flank_bands(&self.bands, &self.vals, x);
         } else {
             for b in &self.bands {
@@ -991,37 +1030,48 @@ mod tests {
         (entries, values)
     }
 
-    /// `check` on two block-tridiagonal bands with a border touching both ends of each
-    /// and one column everywhere; returns whether each band was factorised by blocks.
-    fn check_block_bands(zero_cell: Option<usize>) -> Vec<bool> {
-        let bands = [0..12, 12..22];
+    /// `check` on two block-tridiagonal bands (12 unknowns and `second` unknowns) with a
+    /// border of three touching both ends of each and one column everywhere; returns
+    /// whether each band was factorised by blocks.
+    fn check_block_bands(second: usize, zero_cell: Option<usize>) -> Vec<bool> {
+        let nb = 12 + second;
+        let bands = [0..12, 12..nb];
         let mut rng = Lcg(23);
         let (mut entries, mut values) = block_entries(&bands, &mut rng, zero_cell);
-        for (row, col) in [(0, 22), (11, 23), (12, 23), (21, 22), (22, 5), (23, 16)] {
+        let (s0, s1, s2) = (nb, nb + 1, nb + 2);
+        for (row, col) in [(0, s0), (11, s1), (12, s1), (nb - 1, s0), (s0, 5), (s1, 16)] {
             entries.push((row, col));
             values.push(rng.next());
         }
-        for i in 0..22 {
-            entries.push((i, 24));
+        for i in 0..nb {
+            entries.push((i, s2));
             values.push(rng.next());
-            entries.push((24, i));
+            entries.push((s2, i));
             values.push(rng.next());
         }
-        border_block(22..25, &mut rng, &mut entries, &mut values);
-        let lu = check(25, &bands, &entries, &values);
+        border_block(nb..nb + 3, &mut rng, &mut entries, &mut values);
+        let lu = check(nb + 3, &bands, &entries, &values);
         lu.bands.iter().map(|b| b.by_blocks).collect()
     }
 
     #[test]
     fn block_tridiagonal_bands_are_factorised_by_blocks() {
-        assert_eq!(check_block_bands(None), [true, true]);
+        // bands of different lengths: solved one after the other
+        assert_eq!(check_block_bands(10, None), [true, true]);
+    }
+
+    #[test]
+    fn block_bands_of_one_length_are_solved_side_by_side() {
+        // (solve_blocks_together)
+        assert_eq!(check_block_bands(12, None), [true, true]);
     }
 
     #[test]
     fn a_singular_pivot_block_hands_the_band_to_the_pivoting_lu() {
         // cell 2 of each band has a zero diagonal block: the block elimination refuses,
         // the banded LU interchanges rows between cells
-        assert_eq!(check_block_bands(Some(2)), [false, false]);
+        assert_eq!(check_block_bands(10, Some(2)), [false, false]);
+        assert_eq!(check_block_bands(12, Some(2)), [false, false]);
     }
 
     #[test]
