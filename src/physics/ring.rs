@@ -26,6 +26,12 @@ use super::params::ContactParams;
 /// Asperity contact pressure and its derivative with respect to the clearance.
 pub fn asperity_pressure(contact: &ContactParams, h: f64) -> (f64, f64) {
     let s = contact.roughness_m;
+    // out of contact, without the division: h >= 4 s gives h / s >= 4 (4 s is exact and
+    // the rounded quotient is monotonic), so this returns exactly where the test on g
+    // below would
+    if h >= 4.0 * s {
+        return (0.0, 0.0);
+    }
     let g = 4.0 - h / s;
     if g <= 0.0 {
         return (0.0, 0.0);
@@ -170,6 +176,10 @@ pub fn ring_loads(
             let x = flank.x_m[j];
             let h = flank.clearance(j, inp.lift_m, inp.twist_rad);
             let (p, dp) = asperity_pressure(contact, h);
+            if p == 0.0 && dp == 0.0 {
+                // out of contact: nothing to add (most cells)
+                continue;
+            }
             f += sgn * p * flank.dx_m;
             m += sgn * x * p * flank.dx_m;
             // dh/dz = flank.sign, dh/dalpha = flank.sign * x
