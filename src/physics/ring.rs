@@ -26,9 +26,9 @@ use super::params::ContactParams;
 /// Asperity contact pressure and its derivative with respect to the clearance.
 pub fn asperity_pressure(contact: &ContactParams, h: f64) -> (f64, f64) {
     let s = contact.roughness_m;
-    // out of contact, without the division: h >= 4 s gives h / s >= 4 (4 s is exact and
-    // the rounded quotient is monotonic), so this returns exactly where the test on g
-    // below would
+    // out of contact, without the division: h >= 4 s gives h / s >= 4 (for s > 0, which
+    // the configuration checks: 4 s is exact and the rounded quotient monotonic), so this
+    // returns exactly where the test on g below would; a NaN h passes on as before
     if h >= 4.0 * s {
         return (0.0, 0.0);
     }
