@@ -465,6 +465,9 @@ pub struct BorderedLu {
     bands: Vec<Band>,
     /// Global index of each border unknown.
     border: Vec<usize>,
+    /// Whether every band has the same length, so that a right-hand side's block sweeps
+    /// can run together ([`solve_blocks_together`]).
+    same_length_bands: bool,
     /// Whether every band has the flank shape (`kl = ku = 3`, the same length), so that
     /// a right-hand side's band sweeps run together ([`solve_flank_bands`]).
     same_flank_bands: bool,
@@ -632,9 +635,11 @@ impl BorderedLu {
             })
             .collect();
         let slots = Slots::new(n, entries, slots);
-        let same_flank_bands = bs.iter().all(|b| b.n == bs[0].n && (b.kl, b.ku) == (3, 3));
+        let same_length_bands = bs.iter().all(|b| b.n == bs[0].n);
+        let same_flank_bands = same_length_bands && bs.iter().all(|b| (b.kl, b.ku) == (3, 3));
         Ok(Self {
             n,
+            same_length_bands,
             same_flank_bands,
             bands: bs,
             border,
@@ -739,8 +744,7 @@ impl BorderedLu {
             self.rs[k] = x[g];
         }
         // y_b = A_b^-1 r_b; r_s -= C_b y_b
-        let same_len = self.bands.iter().all(|b| b.n == self.bands[0].n);
-        if same_len && self.bands.iter().all(|b| b.by_blocks) {
+        if self.same_length_bands && self.bands.iter().all(|b| b.by_blocks) {
             solve_blocks_together(&self.bands, x);
         } else if self.same_flank_bands && !self.bands.iter().any(|b| b.by_blocks) {
             solve_flank_bands(&self.bands, &self.vals, x);
