@@ -170,11 +170,22 @@ impl Band {
     /// singular or the elimination grows (see [`BLOCK_PIVOT_RATIO`],
     /// [`BLOCK_GROWTH`]): then the banded LU with its row interchanges takes over.
     fn factorise_blocks(&mut self, ab: &[f64]) -> bool {
+        if (self.kl, self.ku) == (3, 3) {
+            self.factorise_blocks_k::<true>(ab)
+        } else {
+            self.factorise_blocks_k::<false>(ab)
+        }
+    }
+
+    /// [`Self::factorise_blocks`]; with `FULL` (`kl = ku = 3`, a flank's band) every entry
+    /// a cell's blocks read lies inside the band storage, so the reads skip the test for
+    /// entries outside it (which are zero).
+    fn factorise_blocks_k<const FULL: bool>(&mut self, ab: &[f64]) -> bool {
         let (kl, ku, ldab) = (self.kl, self.ku, self.ldab);
         let kv = kl + ku;
         // entry (i, k) of the band, zero outside it
         let e = |i: usize, k: usize| {
-            if k > i + ku || i > k + kl {
+            if !FULL && (k > i + ku || i > k + kl) {
                 0.0
             } else {
                 ab[k * ldab + kv + i - k]
@@ -1068,6 +1079,35 @@ mod tests {
     fn block_bands_of_one_length_are_solved_side_by_side() {
         // (solve_blocks_together)
         assert_eq!(check_block_bands(12, None), [true, true]);
+    }
+
+    #[test]
+    fn block_bands_narrower_than_a_flank_are_factorised_by_blocks() {
+        // cells coupled to their neighbours without the corner entries three apart:
+        // kl = ku = 2, the block factorisation's general path (entries outside the band
+        // read as zero)
+        let bands = [0..12, 12..24];
+        let mut rng = Lcg(29);
+        let (entries, values): (Vec<_>, Vec<_>) = {
+            let (e, v) = block_entries(&bands, &mut rng, None);
+            e.into_iter()
+                .zip(v)
+                .filter(|&((r, c), _)| r.abs_diff(c) < 3)
+                .unzip()
+        };
+        let (mut entries, mut values) = (entries, values);
+        for i in 0..24 {
+            entries.push((i, 24));
+            values.push(rng.next());
+            entries.push((24, i));
+            values.push(rng.next());
+        }
+        border_block(24..25, &mut rng, &mut entries, &mut values);
+        let lu = check(25, &bands, &entries, &values);
+        assert!(lu
+            .bands
+            .iter()
+            .all(|b| b.by_blocks && (b.kl, b.ku) == (2, 2)));
     }
 
     #[test]
