@@ -1088,14 +1088,12 @@ mod tests {
         // read as zero)
         let bands = [0..12, 12..24];
         let mut rng = Lcg(29);
-        let (entries, values): (Vec<_>, Vec<_>) = {
-            let (e, v) = block_entries(&bands, &mut rng, None);
-            e.into_iter()
-                .zip(v)
-                .filter(|&((r, c), _)| r.abs_diff(c) < 3)
-                .unzip()
-        };
-        let (mut entries, mut values) = (entries, values);
+        let (e, v) = block_entries(&bands, &mut rng, None);
+        let (mut entries, mut values): (Vec<_>, Vec<_>) = e
+            .into_iter()
+            .zip(v)
+            .filter(|&((r, c), _)| r.abs_diff(c) < 3)
+            .unzip();
         for i in 0..24 {
             entries.push((i, 24));
             values.push(rng.next());
