@@ -243,7 +243,8 @@ pub struct FlankEval {
     pub h: Vec<f64>,
     /// d(floored)/d(raw) at each cell.
     pub dh: Vec<f64>,
-    /// Faces 0..=N: face 0 at the ID end, face N at the OD end.
+    /// Faces 0..=N: face 0 at the ID end, face N at the OD end. Their partials are those
+    /// of the last evaluation with partials (see [`FlankEval::evaluate`]).
     pub faces: Vec<Face>,
 }
 
@@ -262,8 +263,9 @@ pub struct FlankBoundary {
 
 impl FlankEval {
     /// Evaluate clearances and fluxes. `p` and `phi` are read through `cell(j) -> (p, phi)`.
-    /// With `partials` false the faces' partials are left zero (a residual-only
-    /// evaluation).
+    /// With `partials` false only the faces' fluxes are written and their partials keep
+    /// whatever the last evaluation with partials left (a residual-only evaluation: the
+    /// partials are read only after an evaluation that wrote them).
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &mut self,
@@ -313,7 +315,8 @@ impl FlankEval {
             let (pl, fl) = cell(k - 1);
             let (pr, fr) = cell(k);
             let hf = 0.5 * (self.h[k - 1] + self.h[k]);
-            self.faces[k] = face_flux::<PARTIALS>(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
+            let face = face_flux::<PARTIALS>(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
+            self.set_face::<PARTIALS>(k, face);
         }
         // ID end: ghost on the left.
         let (p0, f0) = cell(0);
@@ -324,7 +327,7 @@ impl FlankEval {
         face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
         face.d_oil[slot::FL] = 0.0;
         face.d_gas[slot::FL] = 0.0;
-        self.faces[0] = face;
+        self.set_face::<PARTIALS>(0, face);
         // OD end: ghost on the right.
         let (pn, fnn) = cell(n - 1);
         let hn = self.h[n - 1];
@@ -334,7 +337,21 @@ impl FlankEval {
         face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
         face.d_oil[slot::FR] = 0.0;
         face.d_gas[slot::FR] = 0.0;
-        self.faces[n] = face;
+        self.set_face::<PARTIALS>(n, face);
+    }
+
+    /// Store face `k`: whole with `PARTIALS`, else its two fluxes only (writing the
+    /// twelve zero partials of every residual-only face took a sixth of a residual's
+    /// time in `benches/step_parts`).
+    #[inline(always)]
+    fn set_face<const PARTIALS: bool>(&mut self, k: usize, face: Face) {
+        if PARTIALS {
+            self.faces[k] = face;
+        } else {
+            let f = &mut self.faces[k];
+            f.oil = face.oil;
+            f.gas = face.gas;
+        }
     }
 }
 
