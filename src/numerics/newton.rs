@@ -283,21 +283,34 @@ fn half_sq(r: &[f64], s_inv: &[f64]) -> f64 {
         .sum::<f64>()
 }
 
-/// [`max_norm`] and [`half_sq`] in one pass (the same values).
-fn norms(r: &[f64], s_inv: &[f64]) -> (f64, usize, f64) {
-    let mut m = 0.0;
-    let mut at = 0;
-    let mut sum = 0.0;
-    for (k, (&v, &si)) in r.iter().zip(s_inv).enumerate() {
-        let x = v * si;
-        let a = x.abs();
-        if a > m || a.is_nan() {
-            m = a;
-            at = k;
+/// [`max_norm`]'s value without its row, in four independent running maxima (as
+/// [`scale_and_max_abs`]): NaN if a scaled entry is NaN, else the same value. The
+/// iteration needs the row only for a message and the squared norm only when it comes to
+/// the line search; the one-pass loop of all three was bound by the latency of its
+/// compare and its sum, 3 % of a cycle.
+fn max_abs_scaled(r: &[f64], s_inv: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let mut nan = false;
+    let (cr, cs) = (r.chunks_exact(4), s_inv.chunks_exact(4));
+    let (rr, rs) = (cr.remainder(), cs.remainder());
+    for (v, si) in cr.zip(cs) {
+        for k in 0..4 {
+            let a = (v[k] * si[k]).abs();
+            nan |= a.is_nan();
+            m[k] = m[k].max(a);
         }
-        sum += x * x;
     }
-    (m, at, 0.5 * sum)
+    let mut rest = 0.0f64;
+    for (v, si) in rr.iter().zip(rs) {
+        let a = (v * si).abs();
+        nan |= a.is_nan();
+        rest = rest.max(a);
+    }
+    if nan {
+        f64::NAN
+    } else {
+        m.into_iter().fold(rest, f64::max)
+    }
 }
 
 /// Factorise `lu` unless `factored` says it holds the factorisation already; counted
@@ -489,7 +502,6 @@ impl Newton {
             lu.set_scales(&self.matrix_s_inv, &self.matrix_u);
         }
         self.eval_with_jacobian(sys, y, false)?;
-        let mut f = half_sq(&self.r, &self.s_inv);
         let tol = self.settings.tolerance;
         // whether the Jacobian in `lu` was evaluated at the current iterate
         let mut fresh = true;
@@ -501,19 +513,24 @@ impl Newton {
         // whole): with the next one it gives the contraction rate of the iteration
         let mut last_full_step: Option<f64> = None;
         // the max norm of `r` when it is already known (a chord iteration's trial)
-        let mut known_norm: Option<(f64, usize)> = None;
+        let mut known_norm: Option<f64> = None;
         'iterations: while newton_its < self.settings.max_iterations
             && it < CHORD_ITERATION_FACTOR * self.settings.max_iterations
         {
-            let (norm, worst) = known_norm
+            let norm = known_norm
                 .take()
-                .unwrap_or_else(|| max_norm(&self.r, &self.s_inv));
+                .unwrap_or_else(|| max_abs_scaled(&self.r, &self.s_inv));
             if !norm.is_finite() {
+                let worst = max_norm(&self.r, &self.s_inv).1;
                 return Err(NewtonError::Eval(format!(
                     "non-finite residual in row {worst}"
                 )));
             }
             if self.debug {
+                let (worst, f) = (
+                    max_norm(&self.r, &self.s_inv).1,
+                    half_sq(&self.r, &self.s_inv),
+                );
                 let w0 = worst & !1;
                 eprintln!(
                     "newton it {it} (fresh Jacobian: {fresh}): |r_s| = {norm:.3e} at row {worst}, f = {f:.3e}; y[{w0}..] = {:?} r_s = {:?}",
@@ -598,17 +615,12 @@ impl Newton {
                 let res = sys.eval(&self.y_trial, &mut self.r_trial, &mut NoJacobian);
                 self.stats.evaluations += 1;
                 self.stats.assembly += t.elapsed();
-                let (trial_norm, trial_worst, trial_sq) = norms(&self.r_trial, &self.s_inv);
-                let f_trial = if res.is_ok() && trial_norm.is_finite() {
-                    trial_sq
-                } else {
-                    f64::INFINITY
-                };
-                if f_trial.is_finite() && trial_norm <= CHORD_CONTRACTION * norm {
+                let trial_norm = max_abs_scaled(&self.r_trial, &self.s_inv);
+                let trial_ok = res.is_ok() && trial_norm.is_finite();
+                if trial_ok && trial_norm <= CHORD_CONTRACTION * norm {
                     y.copy_from_slice(&self.y_trial);
                     std::mem::swap(&mut self.r, &mut self.r_trial);
-                    known_norm = Some((trial_norm, trial_worst));
-                    f = f_trial;
+                    known_norm = Some(trial_norm);
                     fresh = false;
                     last_full_step = None;
                     continue 'iterations;
@@ -618,7 +630,12 @@ impl Newton {
                     fresh = true;
                     continue;
                 }
-                if fresh || f_trial <= f * (1.0 - 2e-4) {
+                let f_trial = if trial_ok {
+                    half_sq(&self.r_trial, &self.s_inv)
+                } else {
+                    f64::INFINITY
+                };
+                if fresh || f_trial <= half_sq(&self.r, &self.s_inv) * (1.0 - 2e-4) {
                     // the line search takes it from here, its first trial known
                     full_step = Some(f_trial);
                     break;
@@ -629,6 +646,7 @@ impl Newton {
                 fresh = true;
             }
             // Line search on f = |r_s|^2 / 2; the Newton direction has slope -2 f.
+            let mut f = half_sq(&self.r, &self.s_inv);
             let mut lambda = 1.0;
             let mut accepted = false;
             let mut with_jac = full_step.is_none();
@@ -732,14 +750,19 @@ mod tests {
     }
 
     #[test]
-    fn norms_are_max_norm_and_half_sq_in_one_pass() {
-        let r = [3.0, -8.0, 1.0, 0.5, -2.0];
-        let s = [1.0, 0.5, 4.0, 2.0, 1.0];
-        assert_eq!(
-            norms(&r, &s),
-            (max_norm(&r, &s).0, max_norm(&r, &s).1, half_sq(&r, &s))
-        );
-        assert_eq!(norms(&r, &s).1, 1, "the first of the largest");
+    fn max_abs_scaled_is_max_norm_in_every_lane_and_sees_a_nan() {
+        let s = [1.0, 0.5, 4.0, 2.0, 1.0, 0.25, 2.0];
+        for k in 0..7 {
+            let mut r = [0.5, -0.5, 0.1, 0.2, -0.3, 1.0, 0.1];
+            r[k] = -9.0;
+            assert_eq!(max_abs_scaled(&r, &s), max_norm(&r, &s).0, "largest at {k}");
+            r[k] = f64::NAN;
+            assert!(max_abs_scaled(&r, &s).is_nan(), "NaN at {k}");
+            assert!(max_norm(&r, &s).0.is_nan());
+            r[k] = f64::INFINITY;
+            assert_eq!(max_abs_scaled(&r, &s), f64::INFINITY);
+        }
+        assert_eq!(max_abs_scaled(&[], &[]), 0.0);
     }
 
     /// x^2 - 2 = 0, y^3 - x = 0, with y kept >= 0.
