@@ -29,6 +29,7 @@
 //! and the forward sweep of a border column starts at its first non-zero row.
 
 use super::sparse::{LinearError, SlotWriter, Slots};
+use crate::physics::assembly::all_finite;
 use std::ops::Range;
 
 /// One band block: its shape, where its values live and its factorisation workspace.
@@ -818,7 +819,7 @@ impl BorderedLu {
         for (k, &g) in self.border.iter().enumerate() {
             x[g] = self.rs[k];
         }
-        if x.iter().all(|v| v.is_finite()) {
+        if all_finite(x) {
             Ok(())
         } else {
             Err(LinearError::NonFinite)

@@ -7,7 +7,7 @@
 //! numeric factorisation and the solve use preallocated scratch, so the Newton loop does
 //! not allocate.
 
-use crate::physics::assembly::Sink;
+use crate::physics::assembly::{all_finite, Sink};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::lu::{
     factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu,
@@ -169,7 +169,7 @@ impl SparseLu {
         let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
         let rhs = MatMut::from_column_major_slice_mut(b, self.n, 1);
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.stack));
-        if b.iter().all(|v| v.is_finite()) {
+        if all_finite(b) {
             Ok(())
         } else {
             Err(LinearError::NonFinite)

@@ -68,3 +68,31 @@ impl Sink for DenseSink {
         self.values[row * self.n + col] += value;
     }
 }
+
+/// Whether every value of `x` is finite: an OR over the exponent bits (all ones for an
+/// infinity or a NaN) that vectorises, where the short-circuiting `iter().all(is_finite)`
+/// took one branch per value. Called on every residual and on every linear solution.
+pub fn all_finite(x: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    x.iter().fold(0u64, |bad, v| {
+        bad | u64::from(v.to_bits() & EXPONENT == EXPONENT)
+    }) == 0
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn all_finite_sees_an_infinity_or_a_nan_anywhere() {
+        let mut x = [1.0, -0.0, f64::MAX, f64::MIN_POSITIVE, 5e-324, -3.0, 2.0];
+        assert!(super::all_finite(&x));
+        assert!(super::all_finite(&[]));
+        for k in 0..x.len() {
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN] {
+                let keep = x[k];
+                x[k] = bad;
+                assert!(!super::all_finite(&x), "{bad} at {k}");
+                x[k] = keep;
+            }
+        }
+    }
+}

@@ -136,6 +136,14 @@ impl Layout {
         self.cell_base(ring, side, cell) + 1
     }
 
+    /// The unknowns of a ring's control volumes, upper flank then lower, each cell its
+    /// (pressure, oil fraction) pair: `cell_pressure(ring, side, j)` is
+    /// `start + 2 (j + cells)` for the lower flank and `start + 2 j` for the upper.
+    pub fn ring_cells(&self, ring: usize) -> std::ops::Range<usize> {
+        let start = self.cell_base(ring, Side::Upper, 0);
+        start..start + 4 * self.cells
+    }
+
     /// Index of unknown region `k`.
     pub fn region(&self, k: usize) -> usize {
         self.n_rings * self.ring_block() + k
@@ -258,6 +266,26 @@ mod tests {
         }
         assert!(seen.iter().all(|&n| n == 1));
         assert_eq!(l.len(), 3 * (5 + 28) + 5);
+    }
+
+    #[test]
+    fn a_rings_cells_are_its_pressure_and_oil_fraction_pairs_upper_flank_first() {
+        let l = Layout::new(3, 7);
+        for r in 0..3 {
+            let cells: Vec<usize> = l.ring_cells(r).collect();
+            let pairs: Vec<usize> = Side::BOTH
+                .into_iter()
+                .flat_map(|s| (0..7).flat_map(move |c| [(s, c, true), (s, c, false)]))
+                .map(|(s, c, p)| {
+                    if p {
+                        l.cell_pressure(r, s, c)
+                    } else {
+                        l.cell_oil_fraction(r, s, c)
+                    }
+                })
+                .collect();
+            assert_eq!(cells, pairs);
+        }
     }
 
     #[test]

@@ -12,7 +12,7 @@
 //! and momentum rows (lift rate, twist rate); a groove has its oil-inventory row; every
 //! unknown region its gas-mass row.
 
-use super::assembly::Sink;
+use super::assembly::{all_finite, Sink};
 use super::flank::{
     cell_storage, gas_conductance, slot, smooth_floor, CellRows, FlankBoundary, FlankColumns,
     FlankEval, FlankFluids, PHI_SLACK,
@@ -517,13 +517,10 @@ impl RingPack {
     pub fn project(&self, y: &mut [f64]) {
         let l = &self.layout;
         for i in 0..l.n_rings {
-            for side in Side::BOTH {
-                for j in 0..l.cells {
-                    let p = l.cell_pressure(i, side, j);
-                    y[p] = y[p].max(MIN_PRESSURE_PA);
-                    let f = l.cell_oil_fraction(i, side, j);
-                    y[f] = y[f].clamp(-PHI_SLACK, 1.0 + PHI_SLACK);
-                }
+            // (pressure, oil fraction) pairs
+            for cell in y[l.ring_cells(i)].as_chunks_mut::<2>().0 {
+                cell[0] = cell[0].max(MIN_PRESSURE_PA);
+                cell[1] = cell[1].clamp(-PHI_SLACK, 1.0 + PHI_SLACK);
             }
         }
         for k in 0..l.n_regions() {
@@ -835,7 +832,8 @@ impl<'a> StepSystem<'a> {
                 }
             }
         }
-        if let Some(row) = r.iter().position(|v| !v.is_finite()) {
+        if !all_finite(r) {
+            let row = r.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(EvalError::NonFinite {
                 row,
                 what: l.describe(row),
