@@ -770,16 +770,14 @@ impl BorderedLu {
         }
         for b in &self.bands {
             let c = &self.vals[b.c..b.c + b.c_col.len()];
-            let xb = &x[b.start..b.start + b.n];
-            for (ci, &r) in b.crows.iter().enumerate() {
-                let range = b.c_ptr[ci]..b.c_ptr[ci + 1];
-                let dot: f64 = c[range.clone()]
-                    .iter()
-                    .zip(&b.c_col[range])
-                    .map(|(v, &j)| v * xb[j])
-                    .sum();
-                self.rs[r] -= dot;
-            }
+            border_dots(
+                &b.crows,
+                &b.c_ptr,
+                c,
+                &b.c_col,
+                &x[b.start..b.start + b.n],
+                &mut self.rs,
+            );
         }
         // x_s = S^-1 r_s: the factorisation swapped whole rows (multipliers included),
         // so all interchanges are applied first, then the unit-lower solve
@@ -827,10 +825,97 @@ impl BorderedLu {
     }
 }
 
+/// `rs[crows[k]] -= C_k . xb` for the sparse border rows `C_k` (entries
+/// `c[c_ptr[k]..c_ptr[k + 1]]` in the columns `cols` of the same range), two rows at a time:
+/// a flank's lift and twist rows each have an entry in every cell's pressure column, and one
+/// row's sum is a chain of dependent additions, so two chains side by side take the time of
+/// one. Each row's sum is added up in its own order from -0.0 (as `Iterator::sum` does):
+/// the same values to the bit as one row at a time.
+fn border_dots(
+    crows: &[usize],
+    c_ptr: &[usize],
+    c: &[f64],
+    cols: &[usize],
+    xb: &[f64],
+    rs: &mut [f64],
+) {
+    let dot = |range: std::ops::Range<usize>| -> f64 {
+        c[range.clone()]
+            .iter()
+            .zip(&cols[range])
+            .fold(-0.0, |d, (v, &j)| d + v * xb[j])
+    };
+    let mut pairs = crows.chunks_exact(2);
+    let mut k = 0;
+    for rows in &mut pairs {
+        let (a, b) = (c_ptr[k]..c_ptr[k + 1], c_ptr[k + 1]..c_ptr[k + 2]);
+        let common = a.len().min(b.len());
+        let (mut da, mut db) = (-0.0f64, -0.0f64);
+        for ((va, ja), (vb, jb)) in c[a.start..a.start + common]
+            .iter()
+            .zip(&cols[a.start..a.start + common])
+            .zip(
+                c[b.start..b.start + common]
+                    .iter()
+                    .zip(&cols[b.start..b.start + common]),
+            )
+        {
+            da += va * xb[*ja];
+            db += vb * xb[*jb];
+        }
+        for (v, &j) in c[a.start + common..a.end]
+            .iter()
+            .zip(&cols[a.start + common..a.end])
+        {
+            da += v * xb[j];
+        }
+        for (v, &j) in c[b.start + common..b.end]
+            .iter()
+            .zip(&cols[b.start + common..b.end])
+        {
+            db += v * xb[j];
+        }
+        rs[rows[0]] -= da;
+        rs[rows[1]] -= db;
+        k += 2;
+    }
+    if let [r] = pairs.remainder() {
+        rs[*r] -= dot(c_ptr[k]..c_ptr[k + 1]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::physics::assembly::{DenseSink, Sink};
+
+    #[test]
+    fn border_dots_two_at_a_time_are_the_dots_one_at_a_time_to_the_bit() {
+        let mut g = Lcg(7);
+        let xb: Vec<f64> = (0..9).map(|_| g.next()).collect();
+        // rows of 5, 3, 9 and 4 entries, then an odd one out of 2
+        let lens = [5usize, 3, 9, 4, 2];
+        let crows = [3usize, 0, 4, 1, 2];
+        let mut c_ptr = vec![0];
+        let (mut c, mut cols) = (Vec::new(), Vec::new());
+        for &n in &lens {
+            for j in 0..n {
+                c.push(g.next() * 1e3);
+                cols.push((j * 7 + n) % 9);
+            }
+            c_ptr.push(c.len());
+        }
+        for rows in [&crows[..], &crows[..4], &crows[..1], &[]] {
+            let mut rs: Vec<f64> = (0..5).map(|_| g.next()).collect();
+            let mut want = rs.clone();
+            for (k, &r) in rows.iter().enumerate() {
+                let dot: f64 = (c_ptr[k]..c_ptr[k + 1]).map(|e| c[e] * xb[cols[e]]).sum();
+                want[r] -= dot;
+            }
+            border_dots(rows, &c_ptr, &c, &cols, &xb, &mut rs);
+            assert_eq!(rs, want, "{} rows", rows.len());
+        }
+    }
 
     struct Lcg(u64);
     impl Lcg {
