@@ -146,6 +146,11 @@ pub struct RingInputs<'a> {
     pub p_upper: &'a [f64],
     /// Lower flank cell pressures, Pa.
     pub p_lower: &'a [f64],
+    /// Raw clearances of the upper flank's cells, m (`FlankGeometry::clearance` at this
+    /// lift and twist, as the flank evaluation has them; may be below the floor).
+    pub h_upper: &'a [f64],
+    /// Raw clearances of the lower flank's cells, m.
+    pub h_lower: &'a [f64],
     /// Distance between consecutive cell pressures in `p_upper` / `p_lower` (2 when they
     /// are read straight out of the interleaved state vector).
     pub stride: usize,
@@ -160,21 +165,26 @@ pub fn ring_loads(
     let mut l = RingLoads::default();
     let mut d = LoadPartials::default();
     // flank mixture pressures
+    // both flanks in one loop: four independent sums side by side (each a chain of
+    // dependent additions), each in its cells' order
     let (up, lo) = (&g.upper, &g.lower);
-    for (j, &p) in inp.p_upper.iter().step_by(inp.stride).enumerate() {
-        l.force_gas_upper -= p * up.dx_m;
-        l.moment_gas_upper -= up.x_m[j] * p * up.dx_m;
-    }
-    for (j, &p) in inp.p_lower.iter().step_by(inp.stride).enumerate() {
-        l.force_gas_lower += p * lo.dx_m;
-        l.moment_gas_lower += lo.x_m[j] * p * lo.dx_m;
+    debug_assert_eq!(
+        up.cells(),
+        lo.cells(),
+        "a ring's flanks have one cell count"
+    );
+    let s = inp.stride;
+    for (j, (&xu, &xl)) in up.x_m.iter().zip(&lo.x_m).enumerate() {
+        let (pu, pl) = (inp.p_upper[j * s], inp.p_lower[j * s]);
+        l.force_gas_upper -= pu * up.dx_m;
+        l.moment_gas_upper -= xu * pu * up.dx_m;
+        l.force_gas_lower += pl * lo.dx_m;
+        l.moment_gas_lower += xl * pl * lo.dx_m;
     }
     // asperity contact, per cell with the raw clearance
-    for (flank, sgn) in [(up, -1.0), (lo, 1.0)] {
+    for (flank, sgn, hs) in [(up, -1.0, inp.h_upper), (lo, 1.0, inp.h_lower)] {
         let (mut f, mut m) = (0.0, 0.0);
-        for j in 0..flank.cells() {
-            let x = flank.x_m[j];
-            let h = flank.clearance(j, inp.lift_m, inp.twist_rad);
+        for (&x, &h) in flank.x_m.iter().zip(hs) {
             let (p, dp) = asperity_pressure(contact, h);
             if p == 0.0 && dp == 0.0 {
                 // out of contact: nothing to add (most cells)

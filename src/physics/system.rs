@@ -617,8 +617,9 @@ impl<'a> StepSystem<'a> {
         }
     }
 
-    /// What the loads on ring `i` depend on, read out of state `y`.
-    fn ring_inputs<'y>(&self, y: &'y [f64], i: usize) -> RingInputs<'y> {
+    /// What the loads on ring `i` depend on, read out of state `y` and out of the flank
+    /// evaluations at `y` in the scratch (the raw clearances).
+    fn ring_inputs<'y>(&'y self, y: &'y [f64], i: usize) -> RingInputs<'y> {
         let pack = self.pack;
         let l = &pack.layout;
         let g = &pack.rings[i];
@@ -634,6 +635,8 @@ impl<'a> StepSystem<'a> {
                 ..=l.cell_pressure(i, Side::Upper, g.upper.cells() - 1)],
             p_lower: &y[l.cell_pressure(i, Side::Lower, 0)
                 ..=l.cell_pressure(i, Side::Lower, g.lower.cells() - 1)],
+            h_upper: &self.scratch[i].upper.h_raw,
+            h_lower: &self.scratch[i].lower.h_raw,
             stride: 2,
         }
     }
