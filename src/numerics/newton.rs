@@ -218,6 +218,9 @@ pub struct Newton {
     /// `1 / s` rounded down to powers of two.
     matrix_u: Vec<f64>,
     matrix_s_inv: Vec<f64>,
+    /// Whether the scales above are a system's (false until the first solve of a system
+    /// of this size has computed them).
+    scaled: bool,
     /// Print every iteration to stderr (`RINGPACK_DEBUG_NEWTON` set when created).
     debug: bool,
 }
@@ -347,6 +350,7 @@ impl Newton {
             u_inv: Vec::new(),
             matrix_u: Vec::new(),
             matrix_s_inv: Vec::new(),
+            scaled: false,
             debug: std::env::var_os("RINGPACK_DEBUG_NEWTON").is_some(),
         }
     }
@@ -374,6 +378,7 @@ impl Newton {
         self.u_inv = vec![1.0; n];
         self.matrix_u = vec![1.0; n];
         self.matrix_s_inv = vec![1.0; n];
+        self.scaled = false;
         let mut rec = PatternRecorder::default();
         sys.eval(y, &mut self.r, &mut rec)
             .map_err(|e| NewtonError::Eval(e.to_string()))?;
@@ -486,20 +491,45 @@ impl Newton {
         sys: &mut P,
         y: &mut [f64],
     ) -> Result<usize, NewtonError> {
+        self.solve_scaled(sys, y, true)
+    }
+
+    /// [`Self::solve`] with the unknown and residual scales of the previous solve, which
+    /// must have been of the same system and step weight (the implicit stages of one
+    /// ESDIRK step after the first): they change little from stage to stage, and the
+    /// matrix scales, powers of two, hardly ever. Computing them (`NonlinearSystem::scales`
+    /// and the matrix slots' scales) was 5-6 % of a cycle.
+    pub fn solve_with_kept_scales<P: NonlinearSystem>(
+        &mut self,
+        sys: &mut P,
+        y: &mut [f64],
+    ) -> Result<usize, NewtonError> {
+        self.solve_scaled(sys, y, false)
+    }
+
+    fn solve_scaled<P: NonlinearSystem>(
+        &mut self,
+        sys: &mut P,
+        y: &mut [f64],
+        fresh_scales: bool,
+    ) -> Result<usize, NewtonError> {
         self.ensure(sys, y)?;
         self.stats.solves += 1;
         sys.project(y);
-        sys.scales(y, &mut self.u, &mut self.s_inv);
-        for (si, q) in self.s_inv.iter_mut().zip(&mut self.matrix_s_inv) {
-            *si = 1.0 / *si;
-            *q = power_of_two_at_most(*si);
-        }
-        for ((u, ui), q) in self.u.iter().zip(&mut self.u_inv).zip(&mut self.matrix_u) {
-            *ui = 1.0 / u;
-            *q = power_of_two_at_most(*u);
-        }
-        if let Some(lu) = self.lu.as_mut() {
-            lu.set_scales(&self.matrix_s_inv, &self.matrix_u);
+        if fresh_scales || !self.scaled {
+            sys.scales(y, &mut self.u, &mut self.s_inv);
+            for (si, q) in self.s_inv.iter_mut().zip(&mut self.matrix_s_inv) {
+                *si = 1.0 / *si;
+                *q = power_of_two_at_most(*si);
+            }
+            for ((u, ui), q) in self.u.iter().zip(&mut self.u_inv).zip(&mut self.matrix_u) {
+                *ui = 1.0 / u;
+                *q = power_of_two_at_most(*u);
+            }
+            if let Some(lu) = self.lu.as_mut() {
+                lu.set_scales(&self.matrix_s_inv, &self.matrix_u);
+            }
+            self.scaled = true;
         }
         self.eval_with_jacobian(sys, y, false)?;
         let tol = self.settings.tolerance;
@@ -787,6 +817,47 @@ mod tests {
             u.iter_mut().for_each(|v| *v = 1.0);
             s.iter_mut().for_each(|v| *v = 1.0);
         }
+    }
+
+    /// [`Toy`], counting the calls of `scales`.
+    #[derive(Default)]
+    struct CountedScales(std::cell::Cell<usize>);
+    impl NonlinearSystem for CountedScales {
+        type Error = String;
+        fn len(&self) -> usize {
+            2
+        }
+        fn eval<S: Sink>(&mut self, y: &[f64], r: &mut [f64], jac: &mut S) -> Result<(), String> {
+            Toy.eval(y, r, jac)
+        }
+        fn project(&self, y: &mut [f64]) {
+            Toy.project(y)
+        }
+        fn scales(&self, y: &[f64], u: &mut [f64], s: &mut [f64]) {
+            self.0.set(self.0.get() + 1);
+            Toy.scales(y, u, s)
+        }
+    }
+
+    #[test]
+    fn kept_scales_are_computed_once_then_kept_until_a_fresh_solve() {
+        let mut n = Newton::new(NewtonSettings::default());
+        let mut sys = CountedScales::default();
+        let root = [2f64.sqrt(), 2f64.sqrt().cbrt()];
+        let close = |y: &[f64; 2]| y.iter().zip(&root).all(|(a, b)| (a - b).abs() < 1e-10);
+        // none yet: the first solve computes them even when asked to keep them
+        let mut y = [1.0, 1.0];
+        n.solve_with_kept_scales(&mut sys, &mut y).unwrap();
+        assert!(close(&y));
+        assert_eq!(sys.0.get(), 1);
+        let mut y = [1.2, 1.3];
+        n.solve_with_kept_scales(&mut sys, &mut y).unwrap();
+        assert!(close(&y));
+        assert_eq!(sys.0.get(), 1, "kept");
+        let mut y = [1.2, 1.3];
+        n.solve(&mut sys, &mut y).unwrap();
+        assert!(close(&y));
+        assert_eq!(sys.0.get(), 2, "computed again");
     }
 
     #[test]

@@ -970,7 +970,14 @@ impl Stepper {
                 guess.clear();
                 guess.extend_from_slice(&self.history.y[hn - 1]);
             }
-            let solved = self.newton.solve(sys, &mut guess);
+            // the first implicit stage sets the scales, the later ones keep them (the
+            // same system and weight; 3.4 % fewer instructions a cycle, the accuracy
+            // criteria's figures the same to the digits shown, BENCHMARKS.md)
+            let solved = if i == 1 {
+                self.newton.solve(sys, &mut guess)
+            } else {
+                self.newton.solve_with_kept_scales(sys, &mut guess)
+            };
             self.rk_y[i] = guess;
             self.rk_hist[i] = hist;
             iterations += solved?;
