@@ -498,7 +498,8 @@ impl Newton {
     /// must have been of the same system and step weight (the implicit stages of one
     /// ESDIRK step after the first): they change little from stage to stage, and the
     /// matrix scales, powers of two, hardly ever. Computing them (`NonlinearSystem::scales`
-    /// and the matrix slots' scales) was 5-6 % of a cycle.
+    /// and the matrix slots' scales) was 5-6 % of a cycle. Computes them if no solve of
+    /// this system has yet.
     pub fn solve_with_kept_scales<P: NonlinearSystem>(
         &mut self,
         sys: &mut P,
