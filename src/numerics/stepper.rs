@@ -971,7 +971,7 @@ impl Stepper {
                 guess.extend_from_slice(&self.history.y[hn - 1]);
             }
             // the first implicit stage sets the scales, the later ones keep them (the
-            // same system and weight; 3.4 % fewer instructions a cycle, the accuracy
+            // same system and weight; 3.5 % fewer instructions a cycle, the accuracy
             // criteria's figures the same to the digits shown, BENCHMARKS.md)
             let solved = if i == 1 {
                 self.newton.solve(sys, &mut guess)

@@ -164,9 +164,8 @@ pub fn ring_loads(
 ) -> (RingLoads, LoadPartials) {
     let mut l = RingLoads::default();
     let mut d = LoadPartials::default();
-    // flank mixture pressures
-    // both flanks in one loop: four independent sums side by side (each a chain of
-    // dependent additions), each in its cells' order
+    // flank mixture pressures, both flanks in one loop: four independent sums side by
+    // side (each a chain of dependent additions), each in its cells' order
     let (up, lo) = (&g.upper, &g.lower);
     debug_assert_eq!(
         up.cells(),
