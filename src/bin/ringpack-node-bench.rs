@@ -261,6 +261,7 @@ async fn main() -> ExitCode {
         (n.saturating_sub(1)) as f64 / per_cycle as f64,
         cli.window
     );
+    println!("  built for       {}", ringpack::cli::bench::build_target());
 
     // 1. The model alone on the same samples.
     let mut model = Histogram::new();

@@ -235,6 +235,24 @@ impl BenchReport {
     }
 }
 
+/// The instruction set this binary was compiled for, as `ringpack bench` prints it: on
+/// x86-64 the same code runs about 13 % faster with AVX2 and FMA (`RUSTFLAGS="-C
+/// target-cpu=x86-64-v3"`, the same results to the bit; BENCHMARKS.md), so a timing is
+/// read together with it.
+pub fn build_target() -> &'static str {
+    if cfg!(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma"
+    )) {
+        "x86-64 with AVX2 and FMA"
+    } else if cfg!(target_arch = "x86_64") {
+        "x86-64 without AVX2 (RUSTFLAGS=\"-C target-cpu=x86-64-v3\" builds a faster binary for CPUs that have it)"
+    } else {
+        std::env::consts::ARCH
+    }
+}
+
 /// Run `ringpack bench`.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     if args.cycles == 0 {
@@ -249,6 +267,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         args.warmup,
         args.cycles
     );
+    println!("built for                  {}", build_target());
     let options = BenchOptions {
         linear_solver: if args.linear_solver == "sparse-lu" {
             LinearSolverKind::SparseLu
