@@ -262,10 +262,15 @@ pub struct FlankBoundary {
 }
 
 impl FlankEval {
-    /// Evaluate clearances and fluxes. `p` and `phi` are read through `cell(j) -> (p, phi)`.
+    /// Evaluate clearances and fluxes. `cells` holds the flank's control volumes in order,
+    /// each as its (pressure, oil fraction) pair: `[p_0, phi_0, p_1, phi_1, ...]`, length
+    /// `2 cells` (how both the coupled system's layout and [`FlankProblem`] store them).
     /// With `partials` false only the faces' fluxes are written and their partials keep
     /// whatever the last evaluation with partials left (a residual-only evaluation: the
     /// partials are read only after an evaluation that wrote them).
+    ///
+    /// # Panics
+    /// If `cells` does not hold `2 geom.cells()` values (a layout error, not an input).
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &mut self,
@@ -276,15 +281,25 @@ impl FlankEval {
         twist_rad: f64,
         bc: &FlankBoundary,
         partials: bool,
-        cell: impl Fn(usize) -> (f64, f64),
+        cells: &[f64],
     ) {
+        let (pairs, rest) = cells.as_chunks::<2>();
+        assert!(
+            pairs.len() == geom.cells() && rest.is_empty(),
+            "a flank of {} cells evaluated on {} values",
+            geom.cells(),
+            cells.len()
+        );
         if partials {
-            self.evaluate_with::<true>(geom, fluids, h_min, lift_m, twist_rad, bc, cell);
+            self.evaluate_with::<true>(geom, fluids, h_min, lift_m, twist_rad, bc, pairs);
         } else {
-            self.evaluate_with::<false>(geom, fluids, h_min, lift_m, twist_rad, bc, cell);
+            self.evaluate_with::<false>(geom, fluids, h_min, lift_m, twist_rad, bc, pairs);
         }
     }
 
+    /// [`Self::evaluate`] on the cells' (pressure, oil fraction) pairs, one per cell. The
+    /// inner faces walk the pairs and clearances side by side, so that no face computes
+    /// an index or checks a bound.
     #[allow(clippy::too_many_arguments)]
     fn evaluate_with<const PARTIALS: bool>(
         &mut self,
@@ -294,7 +309,7 @@ impl FlankEval {
         lift_m: f64,
         twist_rad: f64,
         bc: &FlankBoundary,
-        cell: impl Fn(usize) -> (f64, f64),
+        cells: &[[f64; 2]],
     ) {
         let n = geom.cells();
         self.h_raw.resize(n, 0.0);
@@ -311,15 +326,15 @@ impl FlankEval {
         let dx = geom.dx_m;
         let inner = fluids.face_coefficients(dx);
         let end = fluids.face_coefficients(0.5 * dx);
-        for k in 1..n {
-            let (pl, fl) = cell(k - 1);
-            let (pr, fr) = cell(k);
-            let hf = 0.5 * (self.h[k - 1] + self.h[k]);
+        let inner_faces = &mut self.faces[1..n];
+        for ((c, h), out) in cells.windows(2).zip(self.h.windows(2)).zip(inner_faces) {
+            let ([pl, fl], [pr, fr]) = (c[0], c[1]);
+            let hf = 0.5 * (h[0] + h[1]);
             let face = face_flux::<PARTIALS>(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
-            self.set_face::<PARTIALS>(k, face);
+            store_face::<PARTIALS>(out, face);
         }
         // ID end: ghost on the left.
-        let (p0, f0) = cell(0);
+        let [p0, f0] = cells[0];
         let h0 = self.h[0];
         let (g0, dg0) = ghost_phi(bc.reservoir_id_m, h0);
         let mut face = face_flux::<PARTIALS>(&end, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
@@ -327,9 +342,9 @@ impl FlankEval {
         face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
         face.d_oil[slot::FL] = 0.0;
         face.d_gas[slot::FL] = 0.0;
-        self.set_face::<PARTIALS>(0, face);
+        store_face::<PARTIALS>(&mut self.faces[0], face);
         // OD end: ghost on the right.
-        let (pn, fnn) = cell(n - 1);
+        let [pn, fnn] = cells[n - 1];
         let hn = self.h[n - 1];
         let (gn, dgn) = ghost_phi(bc.reservoir_od_m, hn);
         let mut face = face_flux::<PARTIALS>(&end, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
@@ -337,21 +352,20 @@ impl FlankEval {
         face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
         face.d_oil[slot::FR] = 0.0;
         face.d_gas[slot::FR] = 0.0;
-        self.set_face::<PARTIALS>(n, face);
+        store_face::<PARTIALS>(&mut self.faces[n], face);
     }
+}
 
-    /// Store face `k`: whole with `PARTIALS`, else its two fluxes only (writing the
-    /// twelve zero partials of every residual-only face took a sixth of a residual's
-    /// time in `benches/step_parts`).
-    #[inline(always)]
-    fn set_face<const PARTIALS: bool>(&mut self, k: usize, face: Face) {
-        if PARTIALS {
-            self.faces[k] = face;
-        } else {
-            let f = &mut self.faces[k];
-            f.oil = face.oil;
-            f.gas = face.gas;
-        }
+/// Store a face: whole with `PARTIALS`, else its two fluxes only (writing the twelve zero
+/// partials of every residual-only face took a sixth of a residual's time in
+/// `benches/step_parts`).
+#[inline(always)]
+fn store_face<const PARTIALS: bool>(out: &mut Face, face: Face) {
+    if PARTIALS {
+        *out = face;
+    } else {
+        out.oil = face.oil;
+        out.gas = face.gas;
     }
 }
 
@@ -602,7 +616,7 @@ impl FlankProblem {
             self.pose.twist_rad,
             &self.boundary,
             partials,
-            |j| (y[Self::pressure_col(j)], y[Self::oil_fraction_col(j)]),
+            y,
         );
     }
 

@@ -144,6 +144,13 @@ impl Layout {
         start..start + 4 * self.cells
     }
 
+    /// The unknowns of one flank's control volumes, each cell its (pressure, oil fraction)
+    /// pair: `cell_pressure(ring, side, j)` is `start + 2 j`.
+    pub fn flank_cells(&self, ring: usize, side: Side) -> std::ops::Range<usize> {
+        let start = self.cell_base(ring, side, 0);
+        start..start + 2 * self.cells
+    }
+
     /// Index of unknown region `k`.
     pub fn region(&self, k: usize) -> usize {
         self.n_rings * self.ring_block() + k
@@ -285,6 +292,20 @@ mod tests {
                 })
                 .collect();
             assert_eq!(cells, pairs);
+        }
+    }
+
+    #[test]
+    fn a_flanks_cells_are_its_pressure_and_oil_fraction_pairs_in_order() {
+        let l = Layout::new(3, 7);
+        for r in 0..3 {
+            for s in Side::BOTH {
+                let cells: Vec<usize> = l.flank_cells(r, s).collect();
+                let pairs: Vec<usize> = (0..7)
+                    .flat_map(|c| [l.cell_pressure(r, s, c), l.cell_oil_fraction(r, s, c)])
+                    .collect();
+                assert_eq!(cells, pairs);
+            }
         }
     }
 

@@ -667,12 +667,8 @@ impl<'a> StepSystem<'a> {
                     Side::Upper => &mut sc.upper,
                     Side::Lower => &mut sc.lower,
                 };
-                fe.evaluate(g.flank(side), &fluids, hmin, z, a, &bc, partials, |j| {
-                    (
-                        y[l.cell_pressure(i, side, j)],
-                        y[l.cell_oil_fraction(i, side, j)],
-                    )
-                });
+                let cells = &y[l.flank_cells(i, side)];
+                fe.evaluate(g.flank(side), &fluids, hmin, z, a, &bc, partials, cells);
             }
             let above = l.region_above(i);
             let below = l.region_below(i);
