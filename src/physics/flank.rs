@@ -372,10 +372,12 @@ fn store_face<const PARTIALS: bool>(out: &mut Face, face: Face) {
 /// Where the unknowns that one flank's cell rows touch live. Each control volume's oil
 /// equation is written in the row of its oil fraction, its gas equation in the row of its
 /// pressure.
-#[derive(Debug, Clone, Copy)]
-pub struct FlankColumns<C> {
-    /// `cell(j) -> (pressure column, oil-fraction column)` of control volume `j`.
-    pub cell: C,
+#[derive(Debug, Clone)]
+pub struct FlankColumns {
+    /// The columns of the control volumes, each cell its (pressure, oil fraction) pair:
+    /// cell `j`'s pressure is `cells.start + 2 j` (length `2 cells`, as
+    /// [`crate::physics::layout::Layout::flank_cells`]).
+    pub cells: std::ops::Range<usize>,
     /// Column of the region pressure at the ID end, if it is an unknown.
     pub id_pressure: Option<usize>,
     /// Column of the region pressure at the OD end, if it is an unknown.
@@ -389,14 +391,14 @@ pub struct FlankColumns<C> {
 /// backward-Euler step, written from an evaluated [`FlankEval`]: the single place where
 /// the flank's storage and flux terms become residual rows and Jacobian entries (used by
 /// the coupled system and by [`FlankProblem`]).
-#[derive(Debug, Clone, Copy)]
-pub struct CellRows<'a, C> {
+#[derive(Debug, Clone)]
+pub struct CellRows<'a> {
     /// The flank's grid.
     pub geometry: &'a FlankGeometry,
     /// Clearances and face fluxes at the current iterate.
     pub eval: &'a FlankEval,
     /// Where the unknowns live.
-    pub columns: FlankColumns<C>,
+    pub columns: FlankColumns,
     /// `R T` of the gas in the clearance, J/kg.
     pub rt_j_per_kg: f64,
     /// Weight of the fluxes in the step, s: the step length for backward Euler, `beta dt`
@@ -415,12 +417,16 @@ pub fn cell_storage(dx_m: f64, h_m: f64, p_pa: f64, phi: f64, rt_j_per_kg: f64) 
     )
 }
 
-impl<C: Fn(usize) -> (usize, usize)> CellRows<'_, C> {
+impl CellRows<'_> {
     /// Residuals into `r` (rows as in [`FlankColumns`]) and Jacobian entries into `jac`;
     /// `y` is the current iterate and `history` the storage each row balances against (for
     /// backward Euler the [`cell_storage`] of the state at the start of the step), both
     /// indexed by the same columns: `row = storage(y) - history + dt_s (flux out - flux in)`.
     /// The sequence of `add` calls depends only on the columns.
+    ///
+    /// # Panics
+    /// If the columns' range does not hold `2 cells` values inside `y`, `history` and `r`
+    /// (a layout error, not an input).
     pub fn assemble<S: Sink>(&self, y: &[f64], history: &[f64], r: &mut [f64], jac: &mut S) {
         let f = self.geometry;
         let fe = self.eval;
@@ -429,21 +435,40 @@ impl<C: Fn(usize) -> (usize, usize)> CellRows<'_, C> {
         let rt = self.rt_j_per_kg;
         let n = f.cells();
         let dx = f.dx_m;
-        let want = jac.wants_jacobian();
+        let range = cols.cells.clone();
+        assert_eq!(
+            range.len(),
+            2 * n,
+            "a flank of {n} cells with columns {range:?}"
+        );
+        // the rows of cell j are its columns: gas in its pressure's, oil in its oil
+        // fraction's
+        let (ys, _) = y[range.clone()].as_chunks::<2>();
+        let (hs, _) = history[range.clone()].as_chunks::<2>();
+        let (rs, _) = r[range].as_chunks_mut::<2>();
+        let cells = ys
+            .iter()
+            .zip(hs)
+            .zip(rs)
+            .zip(&fe.h)
+            .zip(fe.faces.windows(2));
+        for (((([pj, phij], hist), row), &h), face) in cells {
+            let (fl, fr) = (&face[0], &face[1]);
+            let (s_oil, s_gas) = cell_storage(dx, h, *pj, *phij, rt);
+            row[1] = s_oil - hist[1] + dt * (fr.oil - fl.oil);
+            row[0] = s_gas - hist[0] + dt * (fr.gas - fl.gas);
+        }
+        if !jac.wants_jacobian() {
+            return;
+        }
+        let col = |j: usize| (cols.cells.start + 2 * j, cols.cells.start + 2 * j + 1);
         for j in 0..n {
-            let (col_p, col_f) = (cols.cell)(j);
-            let pj = y[col_p];
-            let phij = y[col_f];
+            let (col_p, col_f) = col(j);
+            let [pj, phij] = ys[j];
             let h = fe.h[j];
             let fl = &fe.faces[j];
             let fr = &fe.faces[j + 1];
             let (row_o, row_g) = (col_f, col_p);
-            let (s_oil, s_gas) = cell_storage(dx, h, pj, phij, rt);
-            r[row_o] = s_oil - history[row_o] + dt * (fr.oil - fl.oil);
-            r[row_g] = s_gas - history[row_g] + dt * (fr.gas - fl.gas);
-            if !want {
-                continue;
-            }
             for (row, d, st_p, st_f, st_h) in [
                 (row_o, 0usize, 0.0, dx * h, dx * phij),
                 (
@@ -458,7 +483,7 @@ impl<C: Fn(usize) -> (usize, usize)> CellRows<'_, C> {
                 let dr = if d == 0 { &fr.d_oil } else { &fr.d_gas };
                 // left neighbour (or the region at the ID end)
                 if j > 0 {
-                    let (lp, lf) = (cols.cell)(j - 1);
+                    let (lp, lf) = col(j - 1);
                     jac.add(row, lp, -dt * dl[slot::PL]);
                     jac.add(row, lf, -dt * dl[slot::FL]);
                 } else if let Some(c) = cols.id_pressure {
@@ -468,7 +493,7 @@ impl<C: Fn(usize) -> (usize, usize)> CellRows<'_, C> {
                 jac.add(row, col_f, st_f + dt * (dr[slot::FL] - dl[slot::FR]));
                 // right neighbour (or the region at the OD end)
                 if j + 1 < n {
-                    let (rp, rf) = (cols.cell)(j + 1);
+                    let (rp, rf) = col(j + 1);
                     jac.add(row, rp, dt * dr[slot::PR]);
                     jac.add(row, rf, dt * dr[slot::FR]);
                 } else if let Some(c) = cols.od_pressure {
@@ -628,7 +653,7 @@ impl FlankProblem {
             geometry: &self.geometry,
             eval: &self.eval,
             columns: FlankColumns {
-                cell: |j| (Self::pressure_col(j), Self::oil_fraction_col(j)),
+                cells: 0..2 * self.geometry.cells(),
                 id_pressure: None,
                 od_pressure: None,
                 pose: None,

@@ -709,7 +709,7 @@ impl<'a> StepSystem<'a> {
                     geometry: g.flank(side),
                     eval: sc.flank(side),
                     columns: FlankColumns {
-                        cell: |j| (l.cell_pressure(i, side, j), l.cell_oil_fraction(i, side, j)),
+                        cells: l.flank_cells(i, side),
                         id_pressure: Some(groove_col),
                         od_pressure: pack.region_col(l.region_outside(i, side)),
                         pose: Some((z_col, a_col)),
