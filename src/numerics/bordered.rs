@@ -180,13 +180,21 @@ impl Band {
 
     /// [`Self::factorise_blocks`]; with `FULL` (`kl = ku = 3`, a flank's band) every entry
     /// a cell's blocks read lies inside the band storage, so the reads skip the test for
-    /// entries outside it (which are zero).
+    /// entries outside it (which are zero), and the band's columns are read as arrays of
+    /// the known length `2 kl + ku + 1 = 10`, so that a read checks no bound but its
+    /// column's.
     fn factorise_blocks_k<const FULL: bool>(&mut self, ab: &[f64]) -> bool {
+        const FULL_LDAB: usize = 10;
+        const FULL_KV: usize = 6;
         let (kl, ku, ldab) = (self.kl, self.ku, self.ldab);
         let kv = kl + ku;
+        debug_assert!(!FULL || (ldab, kv) == (FULL_LDAB, FULL_KV));
+        let (columns, _) = ab.as_chunks::<FULL_LDAB>();
         // entry (i, k) of the band, zero outside it
         let e = |i: usize, k: usize| {
-            if !FULL && (k > i + ku || i > k + kl) {
+            if FULL {
+                columns[k][FULL_KV + i - k]
+            } else if k > i + ku || i > k + kl {
                 0.0
             } else {
                 ab[k * ldab + kv + i - k]
