@@ -435,22 +435,31 @@ fn solve_flank_bands(bands: &[Band], vals: &[f64], x: &mut [f64]) {
 /// must be factorised by blocks and have the same length; `x` is the whole right-hand
 /// side.
 fn solve_blocks_together(bands: &[Band], x: &mut [f64]) {
-    let Some(cells) = bands.first().map(|b| b.n / 2) else {
+    let Some(cells) = bands.first().map(|b| b.n / 2).filter(|&c| c > 0) else {
         return;
     };
+    // Each cell's update reads and writes its band's values through one fixed-length
+    // window of `x` (one bound checked, not one per value).
     // forward: y_j = D'_j^-1 (b_j - L_j y_{j-1})
-    for j in 0..cells {
+    for b in bands {
+        let f = &b.blocks[0];
+        let w: &mut [f64; 2] = (&mut x[b.start..b.start + 2])
+            .try_into()
+            .expect("two values");
+        let [r0, r1] = *w;
+        *w = [f[0] * r0 + f[1] * r1, f[2] * r0 + f[3] * r1];
+    }
+    for j in 1..cells {
         for b in bands {
             let f = &b.blocks[j];
             let o = b.start + 2 * j;
-            let (mut r0, mut r1) = (x[o], x[o + 1]);
-            if j > 0 {
-                let (p0, p1) = (x[o - 2], x[o - 1]);
-                r0 -= f[8] * p0 + f[9] * p1;
-                r1 -= f[10] * p0 + f[11] * p1;
-            }
-            x[o] = f[0] * r0 + f[1] * r1;
-            x[o + 1] = f[2] * r0 + f[3] * r1;
+            // the previous cell's y and this cell's right-hand side
+            let w: &mut [f64; 4] = (&mut x[o - 2..o + 2]).try_into().expect("four values");
+            let [p0, p1, mut r0, mut r1] = *w;
+            r0 -= f[8] * p0 + f[9] * p1;
+            r1 -= f[10] * p0 + f[11] * p1;
+            w[2] = f[0] * r0 + f[1] * r1;
+            w[3] = f[2] * r0 + f[3] * r1;
         }
     }
     // backward: x_j = y_j - X_j x_{j+1}
@@ -458,9 +467,11 @@ fn solve_blocks_together(bands: &[Band], x: &mut [f64]) {
         for b in bands {
             let f = &b.blocks[j];
             let o = b.start + 2 * j;
-            let (n0, n1) = (x[o + 2], x[o + 3]);
-            x[o] -= f[4] * n0 + f[5] * n1;
-            x[o + 1] -= f[6] * n0 + f[7] * n1;
+            // this cell's y and the next cell's x
+            let w: &mut [f64; 4] = (&mut x[o..o + 4]).try_into().expect("four values");
+            let (n0, n1) = (w[2], w[3]);
+            w[0] -= f[4] * n0 + f[5] * n1;
+            w[1] -= f[6] * n0 + f[7] * n1;
         }
     }
 }
