@@ -247,7 +247,7 @@ pub fn build_target() -> &'static str {
     )) {
         "x86-64 with AVX2 and FMA"
     } else if cfg!(target_arch = "x86_64") {
-        "x86-64 without AVX2 (RUSTFLAGS=\"-C target-cpu=x86-64-v3\" builds a faster binary for CPUs that have it)"
+        "x86-64 without AVX2 and FMA (RUSTFLAGS=\"-C target-cpu=x86-64-v3\" builds a faster binary for CPUs that have them)"
     } else {
         std::env::consts::ARCH
     }
