@@ -316,12 +316,11 @@ impl FlankEval {
         self.h.resize(n, 0.0);
         self.dh.resize(n, 0.0);
         self.faces.resize(n + 1, Face::default());
-        for j in 0..n {
-            let raw = geom.clearance(j, lift_m, twist_rad);
-            let (h, dh) = smooth_floor(raw, h_min);
-            self.h_raw[j] = raw;
-            self.h[j] = h;
-            self.dh[j] = dh;
+        let profile = geom.clearances(lift_m, twist_rad);
+        let out = self.h_raw.iter_mut().zip(&mut self.h).zip(&mut self.dh);
+        for (raw, ((h_raw, h), dh)) in profile.zip(out) {
+            *h_raw = raw;
+            (*h, *dh) = smooth_floor(raw, h_min);
         }
         let dx = geom.dx_m;
         let inner = fluids.face_coefficients(dx);

@@ -132,6 +132,15 @@ impl FlankGeometry {
     pub fn clearance(&self, j: usize, lift_m: f64, twist_rad: f64) -> f64 {
         self.offset_m[j] + self.sign * (lift_m + twist_rad * self.x_m[j])
     }
+
+    /// [`Self::clearance`] of every cell in order, m (the same values, without an index
+    /// per cell).
+    pub fn clearances(&self, lift_m: f64, twist_rad: f64) -> impl Iterator<Item = f64> + '_ {
+        self.offset_m
+            .iter()
+            .zip(&self.x_m)
+            .map(move |(o, x)| o + self.sign * (lift_m + twist_rad * x))
+    }
 }
 
 /// Extra clearance of a cut at distance `d` from the end it belongs to.
@@ -368,5 +377,24 @@ mod tests {
         assert!(l.clearance(9, 20e-6, 1e-3) > l.clearance(0, 20e-6, 1e-3));
         assert!(g.clearance(9, 20e-6, 1e-3) < g.clearance(0, 20e-6, 1e-3));
         assert!((l.x_m[0] - (-2e-3 + 0.175e-3)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_clearance_profile_is_every_cells_clearance_to_the_bit() {
+        let cut = Cut {
+            length_m: 0.4e-3,
+            depth_m: 3e-6,
+        };
+        for side in [Side::Upper, Side::Lower] {
+            let g = FlankGeometry::new(side, -2e-3, 1.5e-3, 13, 7e-6, 2e-3, cut, cut);
+            for (lift, twist) in [(0.0, 0.0), (3.1e-6, -2.7e-3), (-1e-6, 4e-3)] {
+                let profile: Vec<f64> = g.clearances(lift, twist).collect();
+                let each: Vec<f64> = (0..13).map(|j| g.clearance(j, lift, twist)).collect();
+                assert_eq!(profile.len(), 13);
+                for (a, b) in profile.iter().zip(&each) {
+                    assert_eq!(a.to_bits(), b.to_bits());
+                }
+            }
+        }
     }
 }

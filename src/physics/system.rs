@@ -385,10 +385,14 @@ impl RingPack {
             let rt = self.rt(g.groove_temperature_k);
             for side in Side::BOTH {
                 let f = g.flank(side);
-                for j in 0..f.cells() {
-                    let h = smooth_floor(f.clearance(j, z, a), hmin).0;
-                    let (pc, fc) = (l.cell_pressure(i, side, j), l.cell_oil_fraction(i, side, j));
-                    (s[fc], s[pc]) = cell_storage(f.dx_m, h, y[pc], y[fc], rt);
+                // each cell's (pressure, oil fraction) pair, its rows (gas, oil) alike
+                let cells = l.flank_cells(i, side);
+                let (ys, _) = y[cells.clone()].as_chunks::<2>();
+                let (ss, _) = s[cells].as_chunks_mut::<2>();
+                for ((raw, [p, phi]), out) in f.clearances(z, a).zip(ys).zip(ss) {
+                    let h = smooth_floor(raw, hmin).0;
+                    let (oil, gas) = cell_storage(f.dx_m, h, *p, *phi, rt);
+                    *out = [gas, oil];
                 }
             }
             s[l.groove_oil(i)] = y[l.groove_oil(i)];
