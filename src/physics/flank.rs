@@ -461,12 +461,16 @@ impl CellRows<'_> {
             return;
         }
         let col = |j: usize| (cols.cells.start + 2 * j, cols.cells.start + 2 * j + 1);
+        // every per-cell slice cut to its length here, so that the reads below at j - 1,
+        // j and j + 1 (each behind its test) check no bound
+        let (ys, hs, dhs, xs) = (&ys[..n], &fe.h[..n], &fe.dh[..n], &f.x_m[..n]);
+        let faces = &fe.faces[..=n];
         for j in 0..n {
             let (col_p, col_f) = col(j);
             let [pj, phij] = ys[j];
-            let h = fe.h[j];
-            let fl = &fe.faces[j];
-            let fr = &fe.faces[j + 1];
+            let h = hs[j];
+            let fl = &faces[j];
+            let fr = &faces[j + 1];
             let (row_o, row_g) = (col_f, col_p);
             for (row, d, st_p, st_f, st_h) in [
                 (row_o, 0usize, 0.0, dx * h, dx * phij),
@@ -503,9 +507,9 @@ impl CellRows<'_> {
                     let mut dz = 0.0;
                     let mut da = 0.0;
                     let mut chain = |k: usize, v: f64| {
-                        let s = f.sign * fe.dh[k] * v;
+                        let s = f.sign * dhs[k] * v;
                         dz += s;
-                        da += s * f.x_m[k];
+                        da += s * xs[k];
                     };
                     chain(j, st_h + dt * (dr[slot::HL] - dl[slot::HR]));
                     if j > 0 {
