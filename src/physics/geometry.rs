@@ -130,7 +130,7 @@ impl FlankGeometry {
 
     /// Raw clearance at cell `j` for lift `z` (m) and twist `alpha` (rad), m.
     pub fn clearance(&self, j: usize, lift_m: f64, twist_rad: f64) -> f64 {
-        self.offset_m[j] + self.sign * (lift_m + twist_rad * self.x_m[j])
+        self.moved(self.offset_m[j], self.x_m[j], lift_m, twist_rad)
     }
 
     /// [`Self::clearance`] of every cell in order, m (the same values, without an index
@@ -139,7 +139,13 @@ impl FlankGeometry {
         self.offset_m
             .iter()
             .zip(&self.x_m)
-            .map(move |(o, x)| o + self.sign * (lift_m + twist_rad * x))
+            .map(move |(&o, &x)| self.moved(o, x, lift_m, twist_rad))
+    }
+
+    /// The clearance at `x_m` whose value at zero lift and twist is `offset_m`.
+    #[inline(always)]
+    fn moved(&self, offset_m: f64, x_m: f64, lift_m: f64, twist_rad: f64) -> f64 {
+        offset_m + self.sign * (lift_m + twist_rad * x_m)
     }
 }
 
