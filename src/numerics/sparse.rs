@@ -298,8 +298,8 @@ impl Slots {
     pub(crate) fn writer<'a>(&'a self, values: &'a mut [f64]) -> SlotWriter<'a> {
         SlotWriter {
             values,
-            scaled: &self.scaled,
-            cursor: 0,
+            slots: self.scaled.iter(),
+            recorded: self.scaled.len(),
         }
     }
 }
@@ -308,23 +308,27 @@ impl Slots {
 /// of both [`SparseLu`] and [`super::bordered::BorderedLu`].
 pub struct SlotWriter<'a> {
     values: &'a mut [f64],
-    scaled: &'a [(usize, f64)],
-    cursor: usize,
+    /// The recorded entries not yet written: (slot in `values`, scale), in call order.
+    slots: std::slice::Iter<'a, (usize, f64)>,
+    recorded: usize,
 }
 
 impl SlotWriter<'_> {
     /// Number of entries written so far (must equal the recorded count).
     pub fn written(&self) -> usize {
-        self.cursor
+        self.recorded - self.slots.len()
     }
 }
 
 impl Sink for SlotWriter<'_> {
+    /// Add the next recorded entry. Panics past the end of the recorded sequence (an
+    /// evaluation whose sequence of entries differs from the one recorded is a bug).
     #[inline]
     fn add(&mut self, _row: usize, _col: usize, value: f64) {
-        let (s, scale) = self.scaled[self.cursor];
+        let Some(&(s, scale)) = self.slots.next() else {
+            panic!("more Jacobian entries than the {} recorded", self.recorded);
+        };
         self.values[s] += value * scale;
-        self.cursor += 1;
     }
 }
 
