@@ -152,6 +152,25 @@ fn geometry_consistency_is_checked() {
         "radial_clearance_m: 4.6e-3",
     ));
     assert!(e.contains("top_land.radial_clearance_m = 0.0046"), "{e}");
+    // one message: not also the overlap it leaves, nor the cuts measured against it
+    assert!(
+        e.starts_with("1 configuration value(s) out of range"),
+        "{e}"
+    );
+    assert!(!e.contains("[0, 0)"), "{e}");
+    // A land narrower than the ring, but not by the ring's bore expansion: no overlap,
+    // and the cuts on it are not measured against it.
+    let e = err(
+        &edited("radial_clearance_m: 0.45e-3", "radial_clearance_m: 4.45e-3").replacen(
+            "bore_expansion_m: 20.0e-6    # typical hot liner growth at the top ring",
+            "bore_expansion_m: 0.1e-3    # typical hot liner growth at the top ring",
+            1,
+        ),
+    );
+    assert!(
+        e.starts_with("1 configuration value(s) out of range"),
+        "{e}"
+    );
     assert!(e.contains("upper flank overlap"), "{e}");
     // A keystone mismatch that jams the ring at the OD.
     let e = err(&edited(
@@ -177,6 +196,13 @@ fn geometry_consistency_is_checked() {
     // min step above max step.
     let e = err(&edited("min_step_deg: 1.0e-8", "min_step_deg: 0.5"));
     assert!(e.contains("solver.min_step_deg = 0.5"), "{e}");
+    // A bad max step is one message, not also the min step measured against it.
+    let e = err(&edited("max_step_deg: 0.25", "max_step_deg: -1.0"));
+    assert!(
+        e.starts_with("1 configuration value(s) out of range"),
+        "{e}"
+    );
+    assert!(e.contains("solver.max_step_deg = -1"), "{e}");
     // NaN is never in range.
     let e = err(&edited("tension_n: 30.0", "tension_n: .nan"));
     assert!(e.contains("rings.top.tension_n = NaN"), "{e}");

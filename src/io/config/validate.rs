@@ -400,10 +400,11 @@ impl Checker<'_> {
                 continue;
             }
             let hot_land = land.radial_clearance_m + land.bore_expansion_m;
+            let hot_ok = hot_land < r.width_m;
             self.rule(
                 &format!("{land_key}.radial_clearance_m"),
                 fmt_num(land.radial_clearance_m),
-                hot_land < r.width_m,
+                hot_ok,
                 || {
                     format!(
                         "the hot clearance of the land next to the {flank} flank of ring `{name}` \
@@ -416,22 +417,28 @@ impl Checker<'_> {
             );
             let overlap = r.width_m - land.radial_clearance_m - r.bore_expansion_m;
             let ok_overlap = overlap > 0.0;
-            self.rule(
-                &k("bore_expansion_m"),
-                fmt_num(r.bore_expansion_m),
-                ok_overlap,
-                || {
-                    format!(
-                        "the {flank} flank overlap {p}.width_m - {land_key}.radial_clearance_m - \
-                     {p}.bore_expansion_m = {} m must be > 0",
-                        fmt_num(overlap)
-                    )
-                },
-            );
-            self.cut(&format!("{p}.{flank}_id_cut"), id_cut, overlap);
-            self.cut(&format!("{p}.{flank}_od_cut"), od_cut, overlap);
+            // (a land as wide as the ring leaves no overlap either: one message for it)
+            if hot_ok {
+                self.rule(
+                    &k("bore_expansion_m"),
+                    fmt_num(r.bore_expansion_m),
+                    ok_overlap,
+                    || {
+                        format!(
+                            "the {flank} flank overlap {p}.width_m - \
+                             {land_key}.radial_clearance_m - {p}.bore_expansion_m = {} m must \
+                             be > 0",
+                            fmt_num(overlap)
+                        )
+                    },
+                );
+            }
+            // the cuts lie on the overlap, if there is one
+            let fit = (hot_ok && ok_overlap).then_some(overlap);
+            self.cut(&format!("{p}.{flank}_id_cut"), id_cut, fit);
+            self.cut(&format!("{p}.{flank}_od_cut"), od_cut, fit);
             let both = id_cut.length_m + od_cut.length_m;
-            if ok_overlap && id_cut.length_m < overlap && od_cut.length_m < overlap {
+            if fit.is_some() && id_cut.length_m < overlap && od_cut.length_m < overlap {
                 self.rule(
                     &format!("{p}.{flank}_od_cut.length_m"),
                     fmt_num(od_cut.length_m),
@@ -475,15 +482,22 @@ impl Checker<'_> {
         }
     }
 
-    fn cut(&mut self, p: &str, cut: &Cut, overlap: f64) {
+    /// A cut on a flank of overlap `overlap` (`None` where there is none: that is
+    /// reported already, so only the cut's own sign is checked then).
+    fn cut(&mut self, p: &str, cut: &Cut, overlap: Option<f64>) {
         let lk = format!("{p}.length_m");
-        self.range(
-            &lk,
-            cut.length_m,
-            Closed(0.0),
-            Open(overlap.max(0.0)),
-            "m (the flank overlap)",
-        );
+        match overlap {
+            Some(o) => self.range(
+                &lk,
+                cut.length_m,
+                Closed(0.0),
+                Open(o),
+                "m (the flank overlap)",
+            ),
+            None => self.rule(&lk, fmt_num(cut.length_m), cut.length_m >= 0.0, || {
+                "must be >= 0 m".to_string()
+            }),
+        }
         self.range(
             &format!("{p}.depth_m"),
             cut.depth_m,
@@ -513,13 +527,24 @@ impl Checker<'_> {
             Closed(10.0),
             "deg",
         );
-        self.range(
-            "solver.min_step_deg",
-            s.min_step_deg,
-            Open(0.0),
-            Open(s.max_step_deg.max(0.0)),
-            "deg (below solver.max_step_deg)",
-        );
+        // below the largest step, once that is valid itself (else below its bound)
+        if self.failed(&["solver.max_step_deg"]) {
+            self.range(
+                "solver.min_step_deg",
+                s.min_step_deg,
+                Open(0.0),
+                Closed(10.0),
+                "deg",
+            );
+        } else {
+            self.range(
+                "solver.min_step_deg",
+                s.min_step_deg,
+                Open(0.0),
+                Open(s.max_step_deg),
+                "deg (below solver.max_step_deg)",
+            );
+        }
         self.range(
             "solver.newton_tolerance",
             s.newton_tolerance,
