@@ -416,6 +416,39 @@ pub fn cell_storage(dx_m: f64, h_m: f64, p_pa: f64, phi: f64, rt_j_per_kg: f64) 
     )
 }
 
+/// [`cell_storage`] of every control volume of a flank at lift `lift_m` and twist
+/// `twist_rad` (clearances floored at `h_min_m`), from the cells' (pressure, oil fraction)
+/// pairs `cells` into `out`, each cell's (gas mass, oil volume) in the same pair's places
+/// (its rows: gas in the pressure's, oil in the oil fraction's). The one loop of the
+/// coupled system's and [`FlankProblem`]'s storage.
+///
+/// # Panics
+/// If `cells` or `out` does not hold `2 geom.cells()` values (a layout error).
+pub fn flank_storage_into(
+    geom: &FlankGeometry,
+    lift_m: f64,
+    twist_rad: f64,
+    h_min_m: f64,
+    rt_j_per_kg: f64,
+    cells: &[f64],
+    out: &mut [f64],
+) {
+    let n = geom.cells();
+    assert!(
+        cells.len() == 2 * n && out.len() == 2 * n,
+        "a flank of {n} cells with {} values and {} storages",
+        cells.len(),
+        out.len()
+    );
+    let (ys, _) = cells.as_chunks::<2>();
+    let (ss, _) = out.as_chunks_mut::<2>();
+    for ((raw, [p, phi]), s) in geom.clearances(lift_m, twist_rad).zip(ys).zip(ss) {
+        let h = smooth_floor(raw, h_min_m).0;
+        let (oil, gas) = cell_storage(geom.dx_m, h, *p, *phi, rt_j_per_kg);
+        *s = [gas, oil];
+    }
+}
+
 impl CellRows<'_> {
     /// Residuals into `r` (rows as in [`FlankColumns`]) and Jacobian entries into `jac`;
     /// `y` is the current iterate and `history` the storage each row balances against (for
@@ -612,18 +645,18 @@ impl FlankProblem {
         (0..cells).flat_map(|_| [p, phi]).collect()
     }
 
-    /// Set up the step from `prev` (at `prev_pose`) over `dt_s` to `pose`.
+    /// Set up the step from `prev` (at `prev_pose`; the problem's `2 cells` unknowns) over
+    /// `dt_s` to `pose`.
     pub fn begin_step(&mut self, prev: &[f64], prev_pose: Pose, pose: Pose, dt_s: f64) {
-        let rt = self.fluids.rt_j_per_kg;
-        for j in 0..self.geometry.cells() {
-            let raw = self
-                .geometry
-                .clearance(j, prev_pose.lift_m, prev_pose.twist_rad);
-            let h = smooth_floor(raw, self.min_clearance_m).0;
-            let (p, f) = (Self::pressure_col(j), Self::oil_fraction_col(j));
-            (self.history[f], self.history[p]) =
-                cell_storage(self.geometry.dx_m, h, prev[p], prev[f], rt);
-        }
+        flank_storage_into(
+            &self.geometry,
+            prev_pose.lift_m,
+            prev_pose.twist_rad,
+            self.min_clearance_m,
+            self.fluids.rt_j_per_kg,
+            prev,
+            &mut self.history,
+        );
         self.pose = pose;
         self.dt_s = dt_s;
     }

@@ -14,8 +14,8 @@
 
 use super::assembly::{all_finite, Sink};
 use super::flank::{
-    cell_storage, gas_conductance, slot, smooth_floor, CellRows, FlankBoundary, FlankColumns,
-    FlankEval, FlankFluids, PHI_SLACK,
+    cell_storage, flank_storage_into, gas_conductance, slot, smooth_floor, CellRows, FlankBoundary,
+    FlankColumns, FlankEval, FlankFluids, PHI_SLACK,
 };
 use super::geometry::{land_volume_m3, RingGeometry};
 use super::layout::{Layout, Region, Side};
@@ -384,16 +384,16 @@ impl RingPack {
             let (z, a) = (y[l.lift(i)], y[l.twist(i)]);
             let rt = self.rt(g.groove_temperature_k);
             for side in Side::BOTH {
-                let f = g.flank(side);
-                // each cell's (pressure, oil fraction) pair, its rows (gas, oil) alike
                 let cells = l.flank_cells(i, side);
-                let (ys, _) = y[cells.clone()].as_chunks::<2>();
-                let (ss, _) = s[cells].as_chunks_mut::<2>();
-                for ((raw, [p, phi]), out) in f.clearances(z, a).zip(ys).zip(ss) {
-                    let h = smooth_floor(raw, hmin).0;
-                    let (oil, gas) = cell_storage(f.dx_m, h, *p, *phi, rt);
-                    *out = [gas, oil];
-                }
+                flank_storage_into(
+                    g.flank(side),
+                    z,
+                    a,
+                    hmin,
+                    rt,
+                    &y[cells.clone()],
+                    &mut s[cells],
+                );
             }
             s[l.groove_oil(i)] = y[l.groove_oil(i)];
             s[l.lift(i)] = z;
