@@ -101,6 +101,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 10.0e-6
+        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
         land_below:                  # second land
           radial_clearance_m: 0.35e-3  # typical: smaller than the top land, cooler
           height_m: 6.0e-3             # typical HD second land height
@@ -135,6 +136,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 10.0e-6
+        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
         land_below:                  # third land
           radial_clearance_m: 0.30e-3  # typical
           height_m: 5.0e-3             # typical HD third land height
@@ -169,6 +171,7 @@ ringpack:
           tid_m: 5.0e-6
           bid_m: 5.0e-6
           bod_m: 5.0e-6
+        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
         land_below:                  # skirt above the crankcase (only its clearance is used)
           radial_clearance_m: 0.05e-3  # typical hot-running skirt clearance
           height_m: 5.0e-3             # nominal; not used for the last land

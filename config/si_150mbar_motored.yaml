@@ -96,6 +96,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 40.0e-6
+        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
         land_below:                  # second land
           radial_clearance_m: 0.30e-3  # typical
           height_m: 3.5e-3             # typical SI second land height
@@ -130,6 +131,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 10.0e-6
+        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
         land_below:                  # third land
           radial_clearance_m: 0.25e-3  # typical
           height_m: 3.0e-3             # typical SI third land height
@@ -164,6 +166,7 @@ ringpack:
           tid_m: 5.0e-6
           bid_m: 5.0e-6
           bod_m: 5.0e-6
+        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
         land_below:                  # skirt above the crankcase (only its clearance is used)
           radial_clearance_m: 0.03e-3  # typical hot-running skirt clearance of an aluminium SI piston
           height_m: 5.0e-3             # nominal; not used for the last land

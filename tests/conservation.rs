@@ -5,7 +5,7 @@ use std::path::Path;
 
 use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
-use ringpack::numerics::params::{SolverParams, TimeScheme};
+use ringpack::numerics::params::TimeScheme;
 use ringpack::physics::system::Observation;
 use ringpack::run::offline::input_sample;
 use ringpack::run::simulation::{Simulation, Totals};
@@ -68,15 +68,15 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle() {
     // the start of the step), with its chord iterations (`solver.jacobian_reuse`): a
     // kept Jacobian's small correction must not end a Newton solve whose residual is
     // still large (that left the gas balance at 3.7e-9)
-    conserves_over_a_cycle(|s| assert!(s.jacobian_reuse, "the example file's setting"));
+    conserves_over_a_cycle(|c| assert!(c.solver.jacobian_reuse, "the example file's setting"));
 }
 
 /// The same balances with BDF2 (at its former default tolerance, 1e-3).
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_bdf2() {
-    conserves_over_a_cycle(|s| {
-        s.time_scheme = TimeScheme::Bdf2;
-        s.local_error_tolerance = 1e-3;
+    conserves_over_a_cycle(|c| {
+        c.solver.time_scheme = TimeScheme::Bdf2;
+        c.solver.local_error_tolerance = 1e-3;
     });
 }
 
@@ -85,15 +85,31 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_bdf2() {
 /// the gas balance was 5e-10 a cycle).
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_fresh_jacobians() {
-    conserves_over_a_cycle(|s| s.jacobian_reuse = false);
+    conserves_over_a_cycle(|c| c.solver.jacobian_reuse = false);
 }
 
-/// Run the balances with the configuration's solver settings as changed by `tweak`.
-fn conserves_over_a_cycle(tweak: impl FnOnce(&mut SolverParams)) {
+/// The same balances with every ring's inner reservoirs (TID, BID) following its groove's
+/// oil inventory: the groove oil is then an unknown of its flanks' end faces too, and
+/// what the grooves give or take must still add up.
+#[test]
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_following_inner_reservoirs() {
+    conserves_over_a_cycle(|c| {
+        for r in c.ring_pack.rings.iter_mut() {
+            assert!(
+                !r.inner_reservoirs_follow_groove_oil,
+                "the example file's setting"
+            );
+            r.inner_reservoirs_follow_groove_oil = true;
+        }
+    });
+}
+
+/// Run the balances with the configuration as changed by `tweak`.
+fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = CELLS;
-    tweak(&mut cfg.solver);
+    tweak(&mut cfg);
     let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
     let interval = cfg.output.input_interval_deg;
     let warm = (WARM_UP_DEG / interval).round() as u64;

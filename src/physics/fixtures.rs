@@ -54,6 +54,7 @@ fn ring(
             bid_m: res,
             bod_m: res,
         },
+        inner_reservoirs_follow_groove_oil: false,
         land_below: below,
     }
 }

@@ -78,6 +78,10 @@ pub fn smooth_floor(h: f64, h_min: f64) -> (f64, f64) {
 
 /// Fluxes through one face and their partials with respect to the face's left and right
 /// pressure and oil fraction and to the floored clearances of the adjacent real cells.
+/// At an end face (face 0 and face N of a flank) the ghost side's oil-fraction slot
+/// ([`slot::FL`] at the ID end, [`slot::FR`] at the OD end) holds the partial with respect
+/// to that end's reservoir height instead (per m); the ghost's dependence on the end
+/// cell's clearance is folded into the cell's clearance slot.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Face {
     /// Oil volume flux towards +x (the OD), m^2/s per unit circumference.
@@ -335,22 +339,22 @@ impl FlankEval {
         // ID end: ghost on the left.
         let [p0, f0] = cells[0];
         let h0 = self.h[0];
-        let (g0, dg0) = ghost_phi(bc.reservoir_id_m, h0);
+        let (g0, dg0, dr0) = ghost_phi(bc.reservoir_id_m, h0);
         let mut face = face_flux::<PARTIALS>(&end, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
         face.d_oil[slot::HR] += face.d_oil[slot::FL] * dg0;
         face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
-        face.d_oil[slot::FL] = 0.0;
-        face.d_gas[slot::FL] = 0.0;
+        face.d_oil[slot::FL] *= dr0;
+        face.d_gas[slot::FL] *= dr0;
         store_face::<PARTIALS>(&mut self.faces[0], face);
         // OD end: ghost on the right.
         let [pn, fnn] = cells[n - 1];
         let hn = self.h[n - 1];
-        let (gn, dgn) = ghost_phi(bc.reservoir_od_m, hn);
+        let (gn, dgn, drn) = ghost_phi(bc.reservoir_od_m, hn);
         let mut face = face_flux::<PARTIALS>(&end, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
         face.d_oil[slot::HL] += face.d_oil[slot::FR] * dgn;
         face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
-        face.d_oil[slot::FR] = 0.0;
-        face.d_gas[slot::FR] = 0.0;
+        face.d_oil[slot::FR] *= drn;
+        face.d_gas[slot::FR] *= drn;
         store_face::<PARTIALS>(&mut self.faces[n], face);
     }
 }
@@ -384,6 +388,10 @@ pub struct FlankColumns {
     /// Columns of the ring's (lift, twist), if the clearance moves with unknowns (a
     /// prescribed clearance has none).
     pub pose: Option<(usize, usize)>,
+    /// The column the ID reservoir's height moves with and `d height / d column` (m per
+    /// unit of the column), if it is not fixed (a ring's inner reservoirs following its
+    /// groove's oil inventory).
+    pub id_reservoir: Option<(usize, f64)>,
 }
 
 /// The cell rows of one flank (thesis eqs. 2.20k-n, discretised per 2.25-2.28) for one
@@ -522,8 +530,13 @@ impl CellRows<'_> {
                     let (lp, lf) = col(j - 1);
                     jac.add(row, lp, -dt * dl[slot::PL]);
                     jac.add(row, lf, -dt * dl[slot::FL]);
-                } else if let Some(c) = cols.id_pressure {
-                    jac.add(row, c, -dt * dl[slot::PL]);
+                } else {
+                    if let Some(c) = cols.id_pressure {
+                        jac.add(row, c, -dt * dl[slot::PL]);
+                    }
+                    if let Some((c, d_height)) = cols.id_reservoir {
+                        jac.add(row, c, -dt * dl[slot::FL] * d_height);
+                    }
                 }
                 jac.add(row, col_p, st_p + dt * (dr[slot::PL] - dl[slot::PR]));
                 jac.add(row, col_f, st_f + dt * (dr[slot::FL] - dl[slot::FR]));
@@ -693,6 +706,7 @@ impl FlankProblem {
                 id_pressure: None,
                 od_pressure: None,
                 pose: None,
+                id_reservoir: None,
             },
             rt_j_per_kg: self.fluids.rt_j_per_kg,
             dt_s: self.dt_s,
@@ -739,13 +753,15 @@ impl FlankProblem {
     }
 }
 
-/// Ghost-cell oil fraction `min(1, h_res / h)` and its derivative with respect to `h`.
-fn ghost_phi(reservoir_m: f64, h: f64) -> (f64, f64) {
-    let r = reservoir_m.max(0.0);
-    if r >= h {
-        (1.0, 0.0)
+/// Ghost-cell oil fraction `min(1, h_res / h)` and its derivatives with respect to `h`
+/// and to the reservoir height `h_res` (a negative height counts as 0).
+fn ghost_phi(reservoir_m: f64, h: f64) -> (f64, f64, f64) {
+    if reservoir_m >= h {
+        (1.0, 0.0, 0.0)
+    } else if reservoir_m > 0.0 {
+        (reservoir_m / h, -reservoir_m / (h * h), 1.0 / h)
     } else {
-        (r / h, -r / (h * h))
+        (0.0, 0.0, 0.0)
     }
 }
 

@@ -124,6 +124,15 @@ pub struct RingParams {
     pub initial_groove_oil_fill: f64,
     /// Boundary oil reservoir heights.
     pub reservoirs: Reservoirs,
+    /// Whether the inner reservoirs (TID and BID) follow the groove's oil inventory:
+    /// their heights are `reservoirs.tid_m` and `reservoirs.bid_m` times the inventory
+    /// over the initial one (`initial_groove_oil_fill`, which must then be above 0), so
+    /// that a groove that drains dries its inner reservoirs and stops feeding the flanks,
+    /// and one that fills feeds them more (thesis 4.3: "these parameters should increase
+    /// or decrease at the same rate"; the thesis' own runs keep them fixed). Optional,
+    /// false (fixed heights) if absent.
+    #[serde(default)]
+    pub inner_reservoirs_follow_groove_oil: bool,
     /// The land below this ring (for the last ring: the skirt above the crankcase, of
     /// which only the clearance is used).
     pub land_below: LandParams,

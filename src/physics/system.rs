@@ -73,6 +73,31 @@ pub const GAS_ROW_SENSITIVITY_SHARE: f64 = 1e-4;
 /// overfilled groove keeps a sliver of gas so its pressure stays defined).
 pub const MIN_GAS_VOLUME_FRACTION: f64 = 0.01;
 
+/// Width of the band, as a fraction of the groove-back volume, below which the groove's
+/// oil inventory counts less than its value towards the oil that takes up gas volume
+/// ([`smooth_positive_part`]; closure: the fixed TID/BID reservoirs can draw an
+/// inventory below zero, and oil the groove does not hold leaves the whole groove to
+/// the gas, not more). At or above this fill the gas volume is the groove-back volume
+/// minus the inventory exactly.
+pub const DRY_GROOVE_BAND_FRACTION: f64 = 0.01;
+
+/// Smooth positive part of `x` with a band of width `band > 0`, and its derivative: 0 at
+/// and below 0, `x` at and above `band`, `x^2 (2 band - x) / band^2` between (C1,
+/// increasing, never above `x`).
+fn smooth_positive_part(x: f64, band: f64) -> (f64, f64) {
+    if x >= band {
+        (x, 1.0)
+    } else if x > 0.0 {
+        let b2 = band * band;
+        (
+            x * x * (2.0 * band - x) / b2,
+            x * (4.0 * band - 3.0 * x) / b2,
+        )
+    } else {
+        (0.0, 0.0)
+    }
+}
+
 /// The ring pack: parameters, derived geometry and the layout. Reservoir heights can be
 /// changed between steps.
 #[derive(Debug, Clone)]
@@ -93,6 +118,10 @@ pub struct RingPack {
     pub scales: Scales,
     orifice: Orifice,
     circumference_m: f64,
+    /// Per ring, the groove oil inventory at which the inner reservoirs have their
+    /// configured heights, m^3, if they follow the inventory (see
+    /// [`RingPack::reservoir_pair`]).
+    inner_reservoir_reference_m3: Vec<Option<f64>>,
 }
 
 /// Per-flank scratch of one evaluation.
@@ -101,6 +130,9 @@ struct RingScratch {
     upper: FlankEval,
     lower: FlankEval,
     gap: Option<FlowWithPartials>,
+    /// Per flank (upper, lower), d(ID reservoir height)/d(groove oil) at the evaluated
+    /// state, m^-2, if the inner reservoirs follow the groove's oil.
+    id_reservoir_slope: [Option<f64>; 2],
 }
 
 impl RingScratch {
@@ -108,6 +140,17 @@ impl RingScratch {
         match side {
             Side::Upper => &self.upper,
             Side::Lower => &self.lower,
+        }
+    }
+
+    fn id_reservoir_slope(&self, side: Side) -> Option<f64> {
+        self.id_reservoir_slope[Self::side_index(side)]
+    }
+
+    fn side_index(side: Side) -> usize {
+        match side {
+            Side::Upper => 0,
+            Side::Lower => 1,
         }
     }
 }
@@ -221,6 +264,15 @@ impl RingPack {
             }
         }
         let reservoirs = params.rings.iter().map(|r| r.reservoirs).collect();
+        let inner_reservoir_reference_m3 = params
+            .rings
+            .iter()
+            .zip(&rings)
+            .map(|(r, g)| {
+                let v0 = g.initial_oil_volume_m3;
+                (r.inner_reservoirs_follow_groove_oil && v0 > 0.0).then_some(v0)
+            })
+            .collect();
         let orifice = Orifice {
             gamma: params.gas.heat_capacity_ratio,
             gas_constant: params.gas.gas_constant_j_per_kg_k,
@@ -235,6 +287,7 @@ impl RingPack {
             scales: Scales::default(),
             orifice,
             circumference_m,
+            inner_reservoir_reference_m3,
             params,
         }
     }
@@ -291,18 +344,34 @@ impl RingPack {
         }
     }
 
-    /// Gas volume of groove `ring` holding `oil_m3` of oil, m^3, and its derivative.
+    /// Gas volume of groove `ring` holding `oil_m3` of oil, m^3, and its derivative: the
+    /// groove-back volume minus the oil, at most the groove-back volume (a negative
+    /// inventory, [`DRY_GROOVE_BAND_FRACTION`]) and at least [`MIN_GAS_VOLUME_FRACTION`]
+    /// of it (an overfilled groove).
     fn groove_gas_volume(&self, ring: usize, oil_m3: f64) -> (f64, f64) {
         let v = self.rings[ring].groove_back_volume_m3;
-        let (g, dg) = smooth_floor(v - oil_m3, MIN_GAS_VOLUME_FRACTION * v);
-        (g, -dg)
+        let (oil, d_oil) = smooth_positive_part(oil_m3, DRY_GROOVE_BAND_FRACTION * v);
+        let (g, dg) = smooth_floor(v - oil, MIN_GAS_VOLUME_FRACTION * v);
+        (g, -dg * d_oil)
     }
 
-    fn reservoir_pair(&self, ring: usize, side: Side) -> (f64, f64) {
+    /// Heights of the reservoirs at the (ID, OD) ends of one flank of ring `ring` with
+    /// `oil_m3` in its groove, m, and, if the ring's inner reservoirs follow its groove's
+    /// oil ([`crate::physics::params::RingParams::inner_reservoirs_follow_groove_oil`]),
+    /// the ID height's derivative with respect to that oil, m^-2: the configured height
+    /// times the inventory over the initial one, 0 for an inventory at or below 0. With
+    /// an initial inventory of 0 there is nothing to scale against, and the configured
+    /// heights hold (the configuration refuses that combination).
+    fn reservoir_pair(&self, ring: usize, side: Side, oil_m3: f64) -> (f64, f64, Option<f64>) {
         let r = &self.reservoirs[ring];
-        match side {
+        let (id, od) = match side {
             Side::Upper => (r.tid_m, r.tod_m),
             Side::Lower => (r.bid_m, r.bod_m),
+        };
+        match self.inner_reservoir_reference_m3[ring] {
+            Some(v0) if oil_m3 > 0.0 => (id * (oil_m3 / v0), od, Some(id / v0)),
+            Some(_) => (0.0, od, Some(0.0)),
+            None => (id, od, None),
         }
     }
 
@@ -327,7 +396,7 @@ impl RingPack {
             y[l.groove_oil(i)] = g.initial_oil_volume_m3;
             for side in Side::BOTH {
                 let f = g.flank(side);
-                let (r_id, r_od) = self.reservoir_pair(i, side);
+                let (r_id, r_od, _) = self.reservoir_pair(i, side, g.initial_oil_volume_m3);
                 let p_od = self.region_pressure(&y, l.region_outside(i, side), bc);
                 let n = f.cells();
                 for j in 0..n {
@@ -658,9 +727,11 @@ impl<'a> StepSystem<'a> {
             let p_g = pack.region_pressure(y, l.groove_region(i), &self.bc);
             let p_a = pack.region_pressure(y, l.region_above(i), &self.bc);
             let p_b = pack.region_pressure(y, l.region_below(i), &self.bc);
+            let oil = y[l.groove_oil(i)];
             let sc = &mut self.scratch[i];
             for side in Side::BOTH {
-                let (r_id, r_od) = pack.reservoir_pair(i, side);
+                let (r_id, r_od, slope) = pack.reservoir_pair(i, side, oil);
+                sc.id_reservoir_slope[RingScratch::side_index(side)] = slope;
                 let bc = FlankBoundary {
                     p_id: p_g,
                     p_od: if side == Side::Upper { p_a } else { p_b },
@@ -717,6 +788,7 @@ impl<'a> StepSystem<'a> {
                         id_pressure: Some(groove_col),
                         od_pressure: pack.region_col(l.region_outside(i, side)),
                         pose: Some((z_col, a_col)),
+                        id_reservoir: sc.id_reservoir_slope(side).map(|d| (l.groove_oil(i), d)),
                     },
                     rt_j_per_kg: rt,
                     dt_s: dt,
@@ -846,8 +918,8 @@ impl<'a> StepSystem<'a> {
     }
 
     /// Jacobian entries of `factor * (oil or gas flux through the ID face of a flank)`
-    /// with respect to the end cell and the ring's lift and twist (not the groove
-    /// pressure, which the caller adds).
+    /// with respect to the end cell, the ring's lift and twist and, if the ID reservoir
+    /// follows it, the groove's oil (not the groove pressure, which the caller adds).
     fn add_id_face<S: Sink>(
         &self,
         jac: &mut S,
@@ -871,6 +943,9 @@ impl<'a> StepSystem<'a> {
         let s = factor * d[slot::HR] * f.sign * fe.dh[0];
         jac.add(row, l.lift(ring), s);
         jac.add(row, l.twist(ring), s * f.x_m[0]);
+        if let Some(slope) = self.scratch[ring].id_reservoir_slope(side) {
+            jac.add(row, l.groove_oil(ring), factor * d[slot::FL] * slope);
+        }
     }
 
     /// Jacobian entries of `factor * (gas flux through the OD face of a flank)` with
@@ -1047,7 +1122,13 @@ mod tests {
             y[l.twist(i)] = (rng.next() - 0.5) * 1e-4;
             y[l.lift_rate(i)] = (rng.next() - 0.5) * 1e-2;
             y[l.twist_rate(i)] = (rng.next() - 0.5) * 1.0;
-            y[l.groove_oil(i)] *= 0.5 + rng.next();
+            let v = g.groove_back_volume_m3;
+            y[l.groove_oil(i)] = match mode {
+                // in the band where the gas volume's ceiling bends, and below zero
+                4 => DRY_GROOVE_BAND_FRACTION * v * (0.2 + 0.6 * rng.next()),
+                5 => -v * (0.5 + rng.next()),
+                _ => y[l.groove_oil(i)] * (0.5 + rng.next()),
+            };
             for side in Side::BOTH {
                 for j in 0..l.cells {
                     y[l.cell_pressure(i, side, j)] = 1.0e5 + 2.0e6 * rng.next();
@@ -1064,14 +1145,66 @@ mod tests {
     }
 
     #[test]
-    fn analytic_jacobian_matches_finite_differences() {
+    fn smooth_positive_part_is_c1_and_exact_outside_its_band() {
+        let band = 2.0e-9;
+        assert_eq!(smooth_positive_part(-1.0, band), (0.0, 0.0));
+        assert_eq!(smooth_positive_part(0.0, band), (0.0, 0.0));
+        assert_eq!(smooth_positive_part(band, band), (band, 1.0));
+        assert_eq!(smooth_positive_part(3.0 * band, band), (3.0 * band, 1.0));
+        // value and slope meet at both ends of the band
+        let (a, da) = smooth_positive_part(band * (1.0 - 1e-12), band);
+        assert!((a - band).abs() < 1e-11 * band && (da - 1.0).abs() < 1e-11);
+        let (b, db) = smooth_positive_part(band * 1e-12, band);
+        assert!(b.abs() < 1e-11 * band && db.abs() < 1e-11);
+        // inside: below x, increasing, derivative as the difference quotient
+        for k in 1..100 {
+            let x = band * k as f64 / 100.0;
+            let (p, dp) = smooth_positive_part(x, band);
+            assert!(p > 0.0 && p <= x && dp > 0.0, "{x}: {p} {dp}");
+            let h = 1e-6 * band;
+            let fd = (smooth_positive_part(x + h, band).0 - smooth_positive_part(x - h, band).0)
+                / (2.0 * h);
+            assert!((fd - dp).abs() < 1e-6, "{x}: {dp} vs {fd}");
+        }
+    }
+
+    #[test]
+    fn groove_gas_volume_stays_within_the_groove() {
         let pack = RingPack::new(hd_diesel_pack(), 6);
+        let v = pack.rings[0].groove_back_volume_m3;
+        // a usual fill: exactly the rest of the groove
+        let (g, dg) = pack.groove_gas_volume(0, 0.3 * v);
+        assert_eq!((g, dg), (v - 0.3 * v, -1.0));
+        // a negative inventory (fixed TID/BID reservoirs drew more than the groove held):
+        // the whole groove, not more
+        assert_eq!(pack.groove_gas_volume(0, -17.0 * v), (v, 0.0));
+        for k in 0..=200 {
+            let oil = v * (-0.5 + 2.0 * k as f64 / 200.0);
+            let (g, _) = pack.groove_gas_volume(0, oil);
+            assert!(g <= v && g >= MIN_GAS_VOLUME_FRACTION * v, "{oil}: {g}");
+        }
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        // the inner reservoirs fixed, and following the groove oil (mode 4 puts the oil
+        // at 0.2-0.8 % of the groove, so that the reservoirs are thin next to the cells)
+        for follow in [false, true] {
+            let mut params = hd_diesel_pack();
+            for r in params.rings.iter_mut() {
+                r.inner_reservoirs_follow_groove_oil = follow;
+            }
+            check_jacobian(&RingPack::new(params, 6));
+        }
+    }
+
+    fn check_jacobian(pack: &RingPack) {
         let n = pack.len();
-        for mode in 0..4 {
-            let prev = state(&pack, mode, 7 + mode as u64);
-            let y = state(&pack, mode, 100 + mode as u64);
+        for mode in 0..6 {
+            let prev = state(pack, mode, 7 + mode as u64);
+            let y = state(pack, mode, 100 + mode as u64);
             let dt = 2e-5;
-            let mut sys = StepSystem::new(&pack, &prev, dt, bc());
+            let mut sys = StepSystem::new(pack, &prev, dt, bc());
             let mut r = vec![0.0; n];
             let mut jac = DenseSink::new(n);
             sys.eval(&y, &mut r, &mut jac).unwrap();

@@ -312,3 +312,38 @@ fn missing_ros_parameters_and_unreadable_files() {
         "{e}"
     );
 }
+
+#[test]
+fn following_inner_reservoirs_need_an_initial_groove_oil() {
+    // absent: fixed reservoirs, as in the thesis' runs
+    let text = edited("        inner_reservoirs_follow_groove_oil: false", "");
+    let c = Config::from_yaml_str(&text, ORIGIN).unwrap();
+    assert!(!c.ring_pack.rings[0].inner_reservoirs_follow_groove_oil);
+    // following from an empty groove: nothing to scale the heights against
+    let text = edited(
+        "inner_reservoirs_follow_groove_oil: false",
+        "inner_reservoirs_follow_groove_oil: true",
+    )
+    .replacen(
+        "initial_groove_oil_fill: 0.1",
+        "initial_groove_oil_fill: 0.0",
+        1,
+    );
+    let Err(ConfigError::OutOfRange(v)) = Config::from_yaml_str(&text, ORIGIN) else {
+        panic!("expected a range error");
+    };
+    assert_eq!(v.len(), 1, "{v:?}");
+    assert_eq!(v[0].key, "rings.top.initial_groove_oil_fill");
+    let msg = ConfigError::OutOfRange(v).to_string();
+    assert!(
+        msg.contains("must be above 0 with rings.top.inner_reservoirs_follow_groove_oil: true"),
+        "{msg}"
+    );
+    // with some oil it loads
+    let text = edited(
+        "inner_reservoirs_follow_groove_oil: false",
+        "inner_reservoirs_follow_groove_oil: true",
+    );
+    let c = Config::from_yaml_str(&text, ORIGIN).unwrap();
+    assert!(c.ring_pack.rings[0].inner_reservoirs_follow_groove_oil);
+}

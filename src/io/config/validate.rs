@@ -355,6 +355,20 @@ impl Checker<'_> {
             Open(1.0),
             "",
         );
+        // following reservoirs scale with the inventory over the initial one
+        self.rule(
+            &k("initial_groove_oil_fill"),
+            fmt_num(r.initial_groove_oil_fill),
+            self.failed(&[k("initial_groove_oil_fill").as_str()])
+                || !r.inner_reservoirs_follow_groove_oil
+                || r.initial_groove_oil_fill > 0.0,
+            || {
+                format!(
+                    "must be above 0 with {p}.inner_reservoirs_follow_groove_oil: true (the \
+                     inner reservoirs' heights scale with the groove's oil over its initial oil)"
+                )
+            },
+        );
         let res = &r.reservoirs;
         for (field, v) in [
             ("tod_m", res.tod_m),
