@@ -16,7 +16,9 @@
 //!   `twist_rad`, `lift_rate_m_per_s`, `twist_rate_rad_per_s`, every [`RingLoads`] term
 //!   (`force_gas_upper` ... `force_inertia`, `force_total`, `moment_gas_upper` ...
 //!   `moment_torsion`, `moment_total`, `wall_load`), `contact_upper`, `contact_lower`
-//!   (0/1), `clearance_<e>_m` and `oil_film_<e>_m` for `e` in `tod, tid, bid, bod`,
+//!   (0/1), `clearance_<e>_m`, `oil_film_<e>_m` and `reservoir_<e>_m` (the reservoir's
+//!   height, TID and BID scaled by the groove oil if they follow it) for `e` in
+//!   `tod, tid, bid, bod`,
 //!   `mid_clearance_upper_m`, `mid_clearance_lower_m`, the gas paths `gap_flow_kg_per_s`,
 //!   `upper_flank_in_kg_per_s`, `upper_flank_out_kg_per_s`, `lower_flank_in_kg_per_s`,
 //!   `lower_flank_out_kg_per_s`, the reservoir oil flows `oil_flow_<e>_kg_per_s` (into the
@@ -143,6 +145,9 @@ pub fn timeseries_header(pack: &RingPack) -> Vec<String> {
         }
         for e in RESERVOIRS {
             col(&format!("oil_film_{e}_m"));
+        }
+        for e in RESERVOIRS {
+            col(&format!("reservoir_{e}_m"));
         }
         col("mid_clearance_upper_m");
         col("mid_clearance_lower_m");
@@ -301,6 +306,7 @@ impl TimeSeriesWriter {
             f(if r.contact[1] { 1.0 } else { 0.0 });
             r.end_clearance_m.iter().for_each(|&v| f(v));
             r.end_oil_film_m.iter().for_each(|&v| f(v));
+            r.reservoir_m.iter().for_each(|&v| f(v));
             f(r.mid_clearance_m[0]);
             f(r.mid_clearance_m[1]);
             f(r.gap_flow_kg_per_s);

@@ -173,6 +173,10 @@ pub struct RingObservation {
     pub end_clearance_m: [f64; 4],
     /// Oil film thickness `phi h` at the end cells [TOD, TID, BID, BOD], m.
     pub end_oil_film_m: [f64; 4],
+    /// Heights of the boundary reservoirs [TOD, TID, BID, BOD] at this state, m: the
+    /// configured ones (as changed at run time), TID and BID scaled by the groove's oil
+    /// if they follow it.
+    pub reservoir_m: [f64; 4],
     /// Raw clearance at mid-flank [upper, lower], m.
     pub mid_clearance_m: [f64; 2],
     /// Oil mass flow into the flank clearances from each reservoir [TOD, TID, BID, BOD], kg/s.
@@ -1007,6 +1011,9 @@ impl<'a> StepSystem<'a> {
             }
             let up = &sc.upper;
             let lo = &sc.lower;
+            let oil = y[l.groove_oil(i)];
+            let (res_tid, res_tod, _) = pack.reservoir_pair(i, Side::Upper, oil);
+            let (res_bid, res_bod, _) = pack.reservoir_pair(i, Side::Lower, oil);
             let tid = rho * circ * up.faces[0].oil;
             let bid = rho * circ * lo.faces[0].oil;
             let ro = RingObservation {
@@ -1022,6 +1029,7 @@ impl<'a> StepSystem<'a> {
                     phi(Side::Lower, 0).clamp(0.0, 1.0) * lo.h[0],
                     phi(Side::Lower, nl - 1).clamp(0.0, 1.0) * lo.h[nl - 1],
                 ],
+                reservoir_m: [res_tod, res_tid, res_bid, res_bod],
                 mid_clearance_m: [
                     g.upper.clearance_at(g.upper.x_mid_m(), z, a),
                     g.lower.clearance_at(g.lower.x_mid_m(), z, a),
@@ -1182,6 +1190,45 @@ mod tests {
             let oil = v * (-0.5 + 2.0 * k as f64 / 200.0);
             let (g, _) = pack.groove_gas_volume(0, oil);
             assert!(g <= v && g >= MIN_GAS_VOLUME_FRACTION * v, "{oil}: {g}");
+        }
+    }
+
+    #[test]
+    fn following_inner_reservoirs_scale_with_the_groove_oil() {
+        for follow in [false, true] {
+            let mut params = hd_diesel_pack();
+            params.rings[0].reservoirs = Reservoirs {
+                tod_m: 1e-6,
+                tid_m: 2e-6,
+                bid_m: 3e-6,
+                bod_m: 4e-6,
+            };
+            params.rings[0].inner_reservoirs_follow_groove_oil = follow;
+            let pack = RingPack::new(params, 6);
+            let l = &pack.layout;
+            let v0 = pack.rings[0].initial_oil_volume_m3;
+            let mut y = pack.initial_state(&bc());
+            let mut sys = StepSystem::new(&pack, &y, 1e-5, bc());
+            // at the initial inventory: the configured heights, either way
+            assert_eq!(
+                sys.observe(&y).rings[0].reservoir_m,
+                [1e-6, 2e-6, 3e-6, 4e-6]
+            );
+            for (oil, factor) in [(0.5 * v0, 0.5), (3.0 * v0, 3.0), (-v0, 0.0)] {
+                y[l.groove_oil(0)] = oil;
+                let got = sys.observe(&y).rings[0].reservoir_m;
+                let want = if follow {
+                    [1e-6, 2e-6 * factor, 3e-6 * factor, 4e-6]
+                } else {
+                    [1e-6, 2e-6, 3e-6, 4e-6]
+                };
+                for (g, w) in got.iter().zip(want) {
+                    assert!(
+                        (g - w).abs() <= 1e-15 * w,
+                        "{follow} {oil}: {got:?} vs {want:?}"
+                    );
+                }
+            }
         }
     }
 
