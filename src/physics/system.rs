@@ -75,10 +75,10 @@ pub const MIN_GAS_VOLUME_FRACTION: f64 = 0.01;
 
 /// Width of the band, as a fraction of the groove-back volume, below which the groove's
 /// oil inventory counts less than its value towards the oil that takes up gas volume
-/// ([`smooth_positive_part`]; closure: the fixed TID/BID reservoirs can draw an
-/// inventory below zero, and oil the groove does not hold leaves the whole groove to
-/// the gas, not more). At or above this fill the gas volume is the groove-back volume
-/// minus the inventory exactly.
+/// (a smooth positive part of the inventory, C1, 0 at or below 0; closure: the fixed
+/// TID/BID reservoirs can draw an inventory below zero, and oil the groove does not hold
+/// leaves the whole groove to the gas, not more). At or above this fill the gas volume is
+/// the groove-back volume minus the inventory exactly.
 pub const DRY_GROOVE_BAND_FRACTION: f64 = 0.01;
 
 /// Smooth positive part of `x` with a band of width `band > 0`, and its derivative: 0 at
