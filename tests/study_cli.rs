@@ -161,6 +161,74 @@ fn transient_writes_groove_filling_and_pictures_by_cycle() {
     assert!((first - 0.1).abs() < 0.01, "{first}");
 }
 
+/// `-p` reaches every case: the 110 mbar transient with the top ring's inner reservoirs
+/// following its groove oil, whose TID and BID heights then move with the fill (5 µm at
+/// the configured 10 %).
+#[test]
+fn overrides_apply_to_every_case() {
+    let out = fresh("study_override");
+    let key = "rings.top.inner_reservoirs_follow_groove_oil=true";
+    let run = study(
+        &[
+            "transient-110mbar",
+            "--cells",
+            "6",
+            "--cycles",
+            "1",
+            "-p",
+            key,
+        ],
+        &out,
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "study: {stderr}");
+    let dir = out.join("transient-110mbar");
+    let csv = std::fs::read_to_string(dir.join("study.csv")).expect("study.csv");
+    assert!(csv.lines().nth(1).is_some_and(|l| l.contains(key)), "{csv}");
+    let ts = std::fs::read_to_string(dir.join("filling/timeseries.csv")).expect("timeseries");
+    let header: Vec<&str> = ts.lines().next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| {
+        let k = header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{name} column"));
+        ts.lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .nth(k)
+                    .and_then(|v| v.parse().ok())
+                    .expect("value")
+            })
+            .collect::<Vec<f64>>()
+    };
+    let fill = col("ring1_top_groove_oil_fill");
+    let tid = col("ring1_top_reservoir_tid_m");
+    let bid = col("ring1_top_reservoir_bid_m");
+    let tod = col("ring1_top_reservoir_tod_m");
+    let moved = fill.iter().any(|f| (f - 0.1).abs() > 1e-3);
+    assert!(moved, "the groove oil changes over a cycle");
+    for k in 0..fill.len() {
+        let want = 5e-6 * fill[k].max(0.0) / 0.1;
+        assert!(
+            (tid[k] - want).abs() <= 1e-9 * 5e-6,
+            "{k}: {} vs {want}",
+            tid[k]
+        );
+        assert!(
+            (bid[k] - want).abs() <= 1e-9 * 5e-6,
+            "{k}: {} vs {want}",
+            bid[k]
+        );
+        assert_eq!(tod[k], 5e-6, "the outer reservoirs stay");
+    }
+    // a bad key names itself before any case runs
+    let run = study(&["transient-110mbar", "-p", "rings.top.nope=1"], &out);
+    assert_eq!(run.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&run.stderr);
+    assert!(e.contains("rings.top.nope"), "{e}");
+}
+
 #[test]
 fn list_and_errors() {
     let out = fresh("study_errors");

@@ -1,7 +1,8 @@
 //! `ringpack study NAME`: the thesis' case studies (Ke Jia, MIT 2009, chapters 3 and 4).
 //!
 //! A study is a set of cases; each case is a shipped configuration (`config/*.yaml`)
-//! with `-p`-style key overrides. Every case is run like `ringpack simulate` into
+//! with `-p`-style key overrides (the study's, the case's, then those given with `-p`).
+//! Every case is run like `ringpack simulate` into
 //! `<out>/<study>/<case>/` (timeseries.csv, profiles.csv, summary.json) and drawn like
 //! `ringpack plot` into `<out>/<study>/<case>/figures/`. Independent cases run in
 //! parallel (`--jobs`, default: the available cores). The study then writes
@@ -58,6 +59,12 @@ pub struct StudyArgs {
     /// Directory of the shipped configurations the cases derive from.
     #[arg(long, value_name = "DIR", default_value = "config")]
     pub config_dir: PathBuf,
+    /// Override a configuration key in every case (repeatable), as `ringpack simulate
+    /// -p`; applied after the study's and the case's own overrides, so a key a study
+    /// sweeps makes every case the same. E.g. `-p
+    /// rings.top.inner_reservoirs_follow_groove_oil=true`.
+    #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 /// One case of a study: a configuration and its overrides.
@@ -451,6 +458,7 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
             .overrides
             .iter()
             .chain(&c.overrides)
+            .chain(&args.overrides)
             .cloned()
             .collect();
         let parsed = all
