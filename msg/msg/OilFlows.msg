@@ -25,7 +25,7 @@ float64[] tid_accumulated
 float64[] bid_accumulated
 float64[] bod_accumulated
 
-# Oil mass held in each groove (both flank clearances and the groove back), kg.
+# Oil mass held in each groove back (not counting the oil in its flank clearances), kg.
 float64[] groove_oil_mass
 
 # d(groove_oil_mass)/dt, kg/s.

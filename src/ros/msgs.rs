@@ -388,7 +388,7 @@ pub struct OilFlows {
     pub bid_accumulated: Vec<f64>,
     /// Oil through the bottom OD boundary since the cycle start, kg.
     pub bod_accumulated: Vec<f64>,
-    /// Oil mass held in each groove, kg.
+    /// Oil mass held in each groove back (not counting its flank clearances), kg.
     pub groove_oil_mass: Vec<f64>,
     /// Rate of change of each groove's oil mass, kg/s.
     pub groove_fill_rate: Vec<f64>,
