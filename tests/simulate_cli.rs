@@ -44,6 +44,8 @@ fn simulate_writes_timeseries_profiles_and_summary() {
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "stderr: {stderr}\nstdout: {stdout}");
     assert!(stdout.contains("L/min"), "{stdout}");
+    // every groove stays within its volume on the baseline: no warning
+    assert!(!stdout.contains("warning"), "{stdout}");
     // not a terminal: one line per cycle instead of a progress bar
     assert!(stderr.contains("cycle 1/1"), "{stderr}");
 
@@ -212,6 +214,76 @@ fn simulate_writes_timeseries_profiles_and_summary() {
         let at = number(&r["pressure_max_crank_angle_deg"], "angle");
         assert!((0.0..720.0).contains(&at));
     }
+}
+
+/// A top groove started at 99 % of its volume takes in more than it holds within the
+/// cycle (the baseline's grooves gain 1-2 points a cycle): the summary gives each groove's
+/// oil range and warns for that groove only; likewise for one whose inventory goes below 0.
+#[test]
+fn overfilled_and_dry_grooves_are_warned_about() {
+    let out = out_dir("simulate_overfilled");
+    let run = Command::new(BIN)
+        .args(["simulate", "--cycles", "1", "--cells", "6", "--config"])
+        .arg(hd_config())
+        .arg("--out")
+        .arg(&out)
+        .args(["-p", "rings.top.initial_groove_oil_fill=0.99"])
+        .output()
+        .expect("run ringpack");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("groove oil (of the groove-back volume)"),
+        "{stdout}"
+    );
+    let warnings: Vec<&str> = stdout.lines().filter(|l| l.contains("warning")).collect();
+    assert_eq!(warnings.len(), 1, "{stdout}");
+    assert!(
+        warnings[0].contains("the top groove's oil went above its groove-back volume"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("summary.json")).expect("summary.json"),
+    )
+    .expect("summary.json parses");
+    let rings = summary["rings"].as_array().expect("rings");
+    let fill = |r: &serde_json::Value, m: &str| number(&r[m], m);
+    assert!(
+        fill(&rings[0], "groove_oil_fill_min") >= 0.98,
+        "{}",
+        rings[0]
+    );
+    assert!(fill(&rings[0], "groove_oil_fill_max") > 1.0, "{}", rings[0]);
+    for r in &rings[1..] {
+        let (lo, hi) = (
+            fill(r, "groove_oil_fill_min"),
+            fill(r, "groove_oil_fill_max"),
+        );
+        assert!(0.0 <= lo && lo <= hi && hi <= 1.0, "{r}");
+    }
+
+    // an empty top groove with 40 um TID/BID reservoirs: they feed its flanks oil it does
+    // not hold, and its inventory goes below 0
+    let out = out_dir("simulate_dry_groove");
+    let run = Command::new(BIN)
+        .args(["simulate", "--cycles", "1", "--cells", "6", "--config"])
+        .arg(hd_config())
+        .arg("--out")
+        .arg(&out)
+        .args(["-p", "rings.top.initial_groove_oil_fill=0.0"])
+        .args(["-p", "rings.top.reservoirs.tid_m=40e-6"])
+        .args(["-p", "rings.top.reservoirs.bid_m=40e-6"])
+        .output()
+        .expect("run ringpack");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}");
+    let warnings: Vec<&str> = stdout.lines().filter(|l| l.contains("warning")).collect();
+    assert_eq!(warnings.len(), 1, "{stdout}");
+    assert!(
+        warnings[0].contains("the top groove's oil went below 0")
+            && warnings[0].contains("rings.top.inner_reservoirs_follow_groove_oil: true"),
+        "{stdout}"
+    );
 }
 
 #[test]

@@ -276,6 +276,43 @@ fn print_summary(args: &SimulateArgs, s: &RunSummary, sim: &Simulation) {
             r.twist_max_rad
         );
     }
+    println!("  groove oil (of the groove-back volume)");
+    for r in &s.rings {
+        println!(
+            "    {:<12} {:>7.1} .. {:>7.1} %",
+            r.name,
+            r.groove_oil_fill_min * 100.0,
+            r.groove_oil_fill_max * 100.0
+        );
+    }
+    for (r, p) in s.rings.iter().zip(&sim.pack.params.rings) {
+        if r.groove_oil_fill_min < 0.0 {
+            let hint = if p.inner_reservoirs_follow_groove_oil {
+                String::new()
+            } else {
+                format!(
+                    " (fixed reservoirs, the thesis' assumption; \
+                     rings.{}.inner_reservoirs_follow_groove_oil: true dries them instead)",
+                    r.name
+                )
+            };
+            println!(
+                "  warning: the {} groove's oil went below 0 in the last cycle ({:.1} %): its \
+                 TID/BID reservoirs gave the flanks more oil than the groove held{hint}",
+                r.name,
+                r.groove_oil_fill_min * 100.0
+            );
+        }
+        if r.groove_oil_fill_max > 1.0 {
+            println!(
+                "  warning: the {} groove's oil went above its groove-back volume in the last \
+                 cycle ({:.1} %): the model keeps the excess in the groove, whose gas keeps 1 % \
+                 of the volume",
+                r.name,
+                r.groove_oil_fill_max * 100.0
+            );
+        }
+    }
     println!(
         "  mass balance    gas {:.2e}, oil {:.2e} (relative error, whole run)",
         s.gas_mass_balance_rel_error, s.oil_mass_balance_rel_error

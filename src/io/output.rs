@@ -46,7 +46,7 @@ use std::path::{Path, PathBuf};
 
 use crate::physics::layout::Side;
 use crate::physics::ring::RingLoads;
-use crate::physics::system::{Observation, RingPack};
+use crate::physics::system::{groove_oil_fill, Observation, RingPack};
 use crate::run::simulation::{InputSample, Totals};
 use crate::run::summary::RunSummary;
 
@@ -192,26 +192,6 @@ pub fn timeseries_header(pack: &RingPack) -> Vec<String> {
     h
 }
 
-/// Per ring of `pack`, the oil mass that fills its whole groove back, kg: oil density
-/// times the groove-back volume (the volume `initial_groove_oil_fill` is a fraction of).
-pub fn groove_full_oil_kg(pack: &RingPack) -> Vec<f64> {
-    let rho = pack.params.oil.density_kg_per_m3;
-    pack.rings
-        .iter()
-        .map(|g| rho * g.groove_back_volume_m3)
-        .collect()
-}
-
-/// The groove oil `groove_oil_kg` as a fraction of `full_kg` (the `groove_oil_fill`
-/// column); NaN if `full_kg` is not positive.
-pub fn groove_oil_fill(groove_oil_kg: f64, full_kg: f64) -> f64 {
-    if full_kg > 0.0 {
-        groove_oil_kg / full_kg
-    } else {
-        f64::NAN
-    }
-}
-
 /// Everything one time-series row needs.
 #[derive(Debug, Clone, Copy)]
 pub struct TimeSeriesRow<'a> {
@@ -256,7 +236,7 @@ impl TimeSeriesWriter {
             out: create(path)?,
             columns: header.len(),
             line: String::new(),
-            groove_full_oil_kg: groove_full_oil_kg(pack),
+            groove_full_oil_kg: pack.groove_full_oil_kg(),
         };
         w.line = header.join(",");
         w.flush_line()?;
@@ -464,7 +444,7 @@ mod tests {
     fn groove_oil_fill_is_the_fraction_of_the_groove_back_volume() {
         let params = hd_diesel_pack();
         let pack = RingPack::new(params.clone(), 8);
-        let full = groove_full_oil_kg(&pack);
+        let full = pack.groove_full_oil_kg();
         assert_eq!(full.len(), pack.rings.len());
         let rho = params.oil.density_kg_per_m3;
         for (i, g) in pack.rings.iter().enumerate() {

@@ -98,6 +98,17 @@ fn smooth_positive_part(x: f64, band: f64) -> (f64, f64) {
     }
 }
 
+/// The groove oil `groove_oil_kg` as a fraction of `full_kg` (see
+/// [`RingPack::groove_full_oil_kg`]; the `groove_oil_fill` output); NaN if `full_kg` is not
+/// positive.
+pub fn groove_oil_fill(groove_oil_kg: f64, full_kg: f64) -> f64 {
+    if full_kg > 0.0 {
+        groove_oil_kg / full_kg
+    } else {
+        f64::NAN
+    }
+}
+
 /// The ring pack: parameters, derived geometry and the layout. Reservoir heights can be
 /// changed between steps.
 #[derive(Debug, Clone)]
@@ -346,6 +357,16 @@ impl RingPack {
             Region::Crankcase => self.params.crankcase_temperature_k,
             Region::Unknown(k) => self.region_temperature_k[k],
         }
+    }
+
+    /// Per ring, the oil mass that fills its whole groove back, kg: oil density times the
+    /// groove-back volume (the volume `initial_groove_oil_fill` is a fraction of).
+    pub fn groove_full_oil_kg(&self) -> Vec<f64> {
+        let rho = self.params.oil.density_kg_per_m3;
+        self.rings
+            .iter()
+            .map(|g| rho * g.groove_back_volume_m3)
+            .collect()
     }
 
     /// Gas volume of groove `ring` holding `oil_m3` of oil, m^3, and its derivative: the

@@ -11,7 +11,7 @@
 use serde::Serialize;
 
 use super::simulation::{InputSample, Simulation, Totals};
-use crate::physics::system::Observation;
+use crate::physics::system::{groove_oil_fill, Observation};
 
 /// Specific gas constant of air used for the normal-condition blowby volume, J/(kg K)
 /// (dry air, 287.05 J/(kg K), as in ISO 2533).
@@ -81,6 +81,7 @@ struct RingRanges {
     twist: Range,
     upper_mid: Range,
     lower_mid: Range,
+    groove_fill: Range,
 }
 
 /// Statistics of one cycle, fed sample by sample.
@@ -97,6 +98,8 @@ pub struct CycleStats {
     samples: u64,
     rings: Vec<RingRanges>,
     regions: Vec<Range>,
+    /// Per ring, the oil mass that fills its groove back, kg.
+    groove_full_oil_kg: Vec<f64>,
 }
 
 /// Oil that entered the flank clearances at each reservoir of a ring, kg.
@@ -135,6 +138,14 @@ pub struct RingSummary {
     pub twist_max_rad: f64,
     /// Oil into the flanks at each reservoir over the cycle (negative: out of the flanks), kg.
     pub oil_flow_accumulated_kg: ReservoirOil,
+    /// Smallest groove oil inventory as a fraction of the groove-back volume (as
+    /// `initial_groove_oil_fill`; below 0 when fixed TID/BID reservoirs gave the flanks
+    /// more oil than the groove held).
+    pub groove_oil_fill_min: f64,
+    /// Largest groove oil inventory as a fraction of the groove-back volume (above 1 when
+    /// the groove took in more oil than its groove back holds; its gas keeps 1 % of the
+    /// volume).
+    pub groove_oil_fill_max: f64,
 }
 
 /// One gas region over a cycle.
@@ -189,6 +200,7 @@ impl CycleStats {
             twist: Range::new(),
             upper_mid: Range::new(),
             lower_mid: Range::new(),
+            groove_fill: Range::new(),
         };
         let mut stats = Self {
             ring_names: sim.pack.params.ring_names.clone(),
@@ -202,6 +214,7 @@ impl CycleStats {
             rings: vec![ring_range; layout.n_rings],
             regions: vec![Range::new(); region_names.len()],
             region_names,
+            groove_full_oil_kg: sim.pack.groove_full_oil_kg(),
         };
         stats.add(sample, obs);
         stats
@@ -212,11 +225,14 @@ impl CycleStats {
         let at = cycle_angle_deg(sample.crank_angle_rad);
         self.samples += 1;
         self.end_time_s = sample.time_s;
-        for (acc, r) in self.rings.iter_mut().zip(&obs.rings) {
+        let rings = self.rings.iter_mut().zip(&obs.rings);
+        for ((acc, r), &full) in rings.zip(&self.groove_full_oil_kg) {
             acc.lift.add(r.lift_m, at);
             acc.twist.add(r.twist_rad, at);
             acc.upper_mid.add(r.mid_clearance_m[0], at);
             acc.lower_mid.add(r.mid_clearance_m[1], at);
+            acc.groove_fill
+                .add(groove_oil_fill(r.groove_oil_kg, full), at);
         }
         let pressures = std::iter::once(sample.cylinder_pressure_pa)
             .chain(obs.region_pressure_pa.iter().copied());
@@ -261,6 +277,8 @@ impl CycleStats {
                         bid: oil[2],
                         bod: oil[3],
                     },
+                    groove_oil_fill_min: r.groove_fill.min,
+                    groove_oil_fill_max: r.groove_fill.max,
                 }
             })
             .collect();
