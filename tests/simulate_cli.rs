@@ -2,7 +2,7 @@
 //! the files it writes, and exit code 2 with a clear message on bad input.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 
 use ringpack::io::config::Config;
 
@@ -22,6 +22,25 @@ fn out_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// `ringpack simulate` of one HD baseline cycle at `cells` per flank into `out`, with
+/// `-p` overrides.
+fn simulate_hd(cells: &str, out: &Path, overrides: &[&str]) -> Output {
+    let mut cmd = Command::new(BIN);
+    cmd.args(["simulate", "--cycles", "1", "--cells", cells, "--config"])
+        .arg(hd_config())
+        .arg("--out")
+        .arg(out);
+    for o in overrides {
+        cmd.args(["-p", o]);
+    }
+    cmd.output().expect("run ringpack")
+}
+
+/// The lines of `stdout` that are warnings.
+fn warnings(stdout: &str) -> Vec<&str> {
+    stdout.lines().filter(|l| l.contains("warning")).collect()
+}
+
 fn number(v: &serde_json::Value, what: &str) -> f64 {
     let x = v
         .as_f64()
@@ -33,19 +52,13 @@ fn number(v: &serde_json::Value, what: &str) -> f64 {
 #[test]
 fn simulate_writes_timeseries_profiles_and_summary() {
     let out = out_dir("simulate_hd_1cycle");
-    let run = Command::new(BIN)
-        .args(["simulate", "--cycles", "1", "--cells", "8", "--config"])
-        .arg(hd_config())
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .expect("run ringpack");
+    let run = simulate_hd("8", &out, &[]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "stderr: {stderr}\nstdout: {stdout}");
     assert!(stdout.contains("L/min"), "{stdout}");
     // every groove stays within its volume on the baseline: no warning
-    assert!(!stdout.contains("warning"), "{stdout}");
+    assert!(warnings(&stdout).is_empty(), "{stdout}");
     // not a terminal: one line per cycle instead of a progress bar
     assert!(stderr.contains("cycle 1/1"), "{stderr}");
 
@@ -222,24 +235,17 @@ fn simulate_writes_timeseries_profiles_and_summary() {
 #[test]
 fn overfilled_and_dry_grooves_are_warned_about() {
     let out = out_dir("simulate_overfilled");
-    let run = Command::new(BIN)
-        .args(["simulate", "--cycles", "1", "--cells", "6", "--config"])
-        .arg(hd_config())
-        .arg("--out")
-        .arg(&out)
-        .args(["-p", "rings.top.initial_groove_oil_fill=0.99"])
-        .output()
-        .expect("run ringpack");
+    let run = simulate_hd("6", &out, &["rings.top.initial_groove_oil_fill=0.99"]);
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}");
     assert!(
         stdout.contains("groove oil (of the groove-back volume)"),
         "{stdout}"
     );
-    let warnings: Vec<&str> = stdout.lines().filter(|l| l.contains("warning")).collect();
-    assert_eq!(warnings.len(), 1, "{stdout}");
+    let warned = warnings(&stdout);
+    assert_eq!(warned.len(), 1, "{stdout}");
     assert!(
-        warnings[0].contains("the top groove's oil went above its groove-back volume"),
+        warned[0].contains("the top groove's oil went above its groove-back volume"),
         "{stdout}"
     );
     let summary: serde_json::Value = serde_json::from_str(
@@ -265,23 +271,22 @@ fn overfilled_and_dry_grooves_are_warned_about() {
     // an empty top groove with 40 um TID/BID reservoirs: they feed its flanks oil it does
     // not hold, and its inventory goes below 0
     let out = out_dir("simulate_dry_groove");
-    let run = Command::new(BIN)
-        .args(["simulate", "--cycles", "1", "--cells", "6", "--config"])
-        .arg(hd_config())
-        .arg("--out")
-        .arg(&out)
-        .args(["-p", "rings.top.initial_groove_oil_fill=0.0"])
-        .args(["-p", "rings.top.reservoirs.tid_m=40e-6"])
-        .args(["-p", "rings.top.reservoirs.bid_m=40e-6"])
-        .output()
-        .expect("run ringpack");
+    let run = simulate_hd(
+        "6",
+        &out,
+        &[
+            "rings.top.initial_groove_oil_fill=0.0",
+            "rings.top.reservoirs.tid_m=40e-6",
+            "rings.top.reservoirs.bid_m=40e-6",
+        ],
+    );
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}");
-    let warnings: Vec<&str> = stdout.lines().filter(|l| l.contains("warning")).collect();
-    assert_eq!(warnings.len(), 1, "{stdout}");
+    let warned = warnings(&stdout);
+    assert_eq!(warned.len(), 1, "{stdout}");
     assert!(
-        warnings[0].contains("the top groove's oil went below 0")
-            && warnings[0].contains("rings.top.inner_reservoirs_follow_groove_oil: true"),
+        warned[0].contains("the top groove's oil went below 0")
+            && warned[0].contains("rings.top.inner_reservoirs_follow_groove_oil: true"),
         "{stdout}"
     );
 }
