@@ -22,6 +22,15 @@ impl Side {
     /// Both sides, upper first.
     pub const BOTH: [Side; 2] = [Side::Upper, Side::Lower];
 
+    /// 0 for the upper flank, 1 for the lower (the order of [`Side::BOTH`] and of the
+    /// flanks in the layout).
+    pub fn index(self) -> usize {
+        match self {
+            Side::Upper => 0,
+            Side::Lower => 1,
+        }
+    }
+
     /// `"upper"` or `"lower"`.
     pub fn name(self) -> &'static str {
         match self {
@@ -119,11 +128,7 @@ impl Layout {
     }
 
     fn cell_base(&self, ring: usize, side: Side, cell: usize) -> usize {
-        let flank = match side {
-            Side::Upper => 0,
-            Side::Lower => 1,
-        };
-        self.ring_base(ring) + RING_HEAD + 2 * (flank * self.cells + cell)
+        self.ring_base(ring) + RING_HEAD + 2 * (side.index() * self.cells + cell)
     }
 
     /// Mixture pressure of a control volume (Pa).

@@ -155,14 +155,7 @@ impl RingScratch {
     }
 
     fn id_reservoir_slope(&self, side: Side) -> Option<f64> {
-        self.id_reservoir_slope[Self::side_index(side)]
-    }
-
-    fn side_index(side: Side) -> usize {
-        match side {
-            Side::Upper => 0,
-            Side::Lower => 1,
-        }
+        self.id_reservoir_slope[side.index()]
     }
 }
 
@@ -756,7 +749,7 @@ impl<'a> StepSystem<'a> {
             let sc = &mut self.scratch[i];
             for side in Side::BOTH {
                 let (r_id, r_od, slope) = pack.reservoir_pair(i, side, oil);
-                sc.id_reservoir_slope[RingScratch::side_index(side)] = slope;
+                sc.id_reservoir_slope[side.index()] = slope;
                 let bc = FlankBoundary {
                     p_id: p_g,
                     p_od: if side == Side::Upper { p_a } else { p_b },
