@@ -11,6 +11,7 @@ use ringpack::ros::msgs::{CylinderPressure, PistonKinematics};
 use ringpack::ros::node::core::{Diagnostic, Event, NodeCore, Reason};
 use ringpack::ros::node::settings::NodeSettings;
 use ringpack::ros::publisher::{messages, DEFAULT_EPOCH_S};
+use serde_yaml_ng::Value;
 
 const RES: f64 = 5.0;
 
@@ -21,7 +22,11 @@ struct Rig {
 
 impl Rig {
     fn new() -> Self {
-        let cfg = common::config();
+        Self::with(&[])
+    }
+    /// A rig whose model has `overrides` (dotted config key, value).
+    fn with(overrides: &[(&str, Value)]) -> Self {
+        let cfg = common::config_with(overrides);
         let cycle = common::cycle(&cfg);
         Self {
             core: NodeCore::new(cfg.ring_pack.clone(), &cfg.solver, NodeSettings::default()),
@@ -403,4 +408,70 @@ fn reservoir_change_takes_effect_at_the_next_sample() {
         .is_err());
     assert!(rig.core.set_reservoir("rings.top.height_m", 1e-3).is_err());
     then_valid(&mut rig, 2, 2);
+}
+
+/// The groove-oil diagnostics of `ev`.
+fn groove_oil(ev: &[Event]) -> Vec<&Diagnostic> {
+    diags(ev)
+        .into_iter()
+        .filter(|d| d.reason == Reason::GrooveOilRange)
+        .collect()
+}
+
+/// Runs the first engine cycle, every sample checked to be processed; returns all events.
+fn one_cycle(rig: &mut Rig) -> Vec<Event> {
+    let samples = (720.0 / RES).round() as u64;
+    let mut all = Vec::new();
+    for k in 0..samples {
+        let ev = rig.good(k);
+        let (p, _) = rig.msgs(k);
+        assert_eq!(outputs(&ev), vec![p.header.stamp], "sample {k}: {ev:#?}");
+        all.extend(ev);
+    }
+    all
+}
+
+#[test]
+fn groove_oil_leaving_its_volume_is_one_warning_and_the_samples_go_on() {
+    // the baseline's grooves stay within their volumes
+    let mut rig = Rig::with(&[]);
+    let ev = one_cycle(&mut rig);
+    assert!(groove_oil(&ev).is_empty(), "{:#?}", groove_oil(&ev));
+    assert_eq!(rig.core.counters.warnings, 0);
+
+    // a top groove started at 99 % goes above 100 % once in the first cycle (at 255 deg,
+    // `ringpack simulate` at 6 cells) and stays above: one warning, no return
+    let mut rig = Rig::with(&[("rings.top.initial_groove_oil_fill", Value::from(0.99))]);
+    let ev = one_cycle(&mut rig);
+    let d = groove_oil(&ev);
+    assert_eq!(d.len(), 1, "{d:#?}");
+    assert_eq!(d[0].level, DiagnosticStatus::WARN);
+    assert!(!d[0].rejected);
+    assert!(
+        d[0].message
+            .starts_with("groove_oil_range: the top groove's oil is above"),
+        "{}",
+        d[0].message
+    );
+    assert_eq!(rig.core.counters.warnings, 1);
+    assert_eq!(rig.core.counters.rejected, 0);
+
+    // an empty top groove with fixed 40 um TID/BID reservoirs goes below 0 at once
+    let mut rig = Rig::with(&[
+        ("rings.top.initial_groove_oil_fill", Value::from(0.0)),
+        ("rings.top.reservoirs.tid_m", Value::from(40e-6)),
+        ("rings.top.reservoirs.bid_m", Value::from(40e-6)),
+    ]);
+    let ev = one_cycle(&mut rig);
+    let d = groove_oil(&ev);
+    assert_eq!(d.len(), 1, "{d:#?}");
+    assert_eq!(d[0].level, DiagnosticStatus::WARN);
+    assert!(
+        d[0].message.contains("the top groove's oil is below 0")
+            && d[0]
+                .message
+                .contains("rings.top.inner_reservoirs_follow_groove_oil: true"),
+        "{}",
+        d[0].message
+    );
 }

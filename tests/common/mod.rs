@@ -20,12 +20,14 @@ pub fn config_path() -> PathBuf {
 
 /// The default configuration at 6 cells per flank (fast in tests).
 pub fn config() -> Config {
-    Config::load_layered(
-        &[config_path()],
-        &[("solver.cells_per_flank".to_string(), Value::from(6))],
-        "ringpack",
-    )
-    .expect("default config")
+    config_with(&[])
+}
+
+/// [`config`] with `overrides` (dotted key, value) on top.
+pub fn config_with(overrides: &[(&str, Value)]) -> Config {
+    let mut all = vec![("solver.cells_per_flank".to_string(), Value::from(6))];
+    all.extend(overrides.iter().map(|(k, v)| (k.to_string(), v.clone())));
+    Config::load_layered(&[config_path()], &all, "ringpack").expect("test config")
 }
 
 /// The engine cycle of [`config`].

@@ -26,12 +26,19 @@
 //!   one advanced by the engine speed (taking wraps by 4 pi into account, so publishers may send
 //!   wrapped angles): WARN, restart at this sample with its angle.
 //! - a model step that fails: ERROR; the next sample restarts the bookkeeping.
+//!
+//! # The model's state (the sample is processed)
+//! - a groove's oil leaving 0 .. 100 % of its groove-back volume: WARN, once per excursion;
+//!   an OK with the same reason when it is back within, by a margin of
+//!   [`GROOVE_OIL_REARM_FRACTION`] (so a fill that hovers at a bound is not reported on
+//!   every sample).
 
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use crate::numerics::params::SolverParams;
 use crate::physics::params::RingPackParams;
+use crate::physics::system::{groove_oil_fill, Observation};
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::diagnostic_msgs::DiagnosticStatus;
 use crate::ros::msgs::{CylinderPressure, PistonKinematics};
@@ -81,6 +88,8 @@ pub enum Reason {
     ParameterChange,
     /// The recording (`node.record_path`) could not be created or written; it stopped.
     RecordFailure,
+    /// A groove's oil left 0 .. 100 % of its groove-back volume (WARN), or came back (OK).
+    GrooveOilRange,
 }
 
 impl Reason {
@@ -103,6 +112,7 @@ impl Reason {
             Self::Overflow => "pending_overflow",
             Self::ParameterChange => "parameter_change",
             Self::RecordFailure => "record_failed",
+            Self::GrooveOilRange => "groove_oil_range",
         }
     }
 }
@@ -152,6 +162,36 @@ pub struct Counters {
     pub model_steps: u64,
 }
 
+/// How far inside 0 .. 100 % of the groove-back volume a groove's oil has to come back before
+/// the node reports it within again (a fraction of the volume) and a new excursion is reported.
+pub const GROOVE_OIL_REARM_FRACTION: f64 = 0.01;
+
+/// Where a groove's oil was at the last processed sample, for [`Reason::GrooveOilRange`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum GrooveOil {
+    Within,
+    Below,
+    Above,
+}
+
+impl GrooveOil {
+    /// Where a groove whose oil was at `self` is at the fill `fill` (a fraction of the
+    /// groove-back volume): out as soon as it leaves 0 .. 1, back within only
+    /// [`GROOVE_OIL_REARM_FRACTION`] inside.
+    fn next(self, fill: f64) -> Self {
+        let m = GROOVE_OIL_REARM_FRACTION;
+        if fill < 0.0 {
+            Self::Below
+        } else if fill > 1.0 {
+            Self::Above
+        } else if self == Self::Within || (m..=1.0 - m).contains(&fill) {
+            Self::Within
+        } else {
+            self
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Last {
     nanos: i64,
@@ -178,6 +218,10 @@ pub struct NodeCore {
     restart_next: bool,
     /// Stamp of the last sample rejected for its time step, to detect a resumption.
     gap_reject: Option<i64>,
+    /// Per ring, the oil mass of a full groove back, kg.
+    groove_full_oil_kg: Vec<f64>,
+    /// Per ring, where its groove oil was at the last processed sample.
+    groove_oil: Vec<GrooveOil>,
 }
 
 fn tolerance_nanos(s: &NodeSettings) -> i64 {
@@ -187,8 +231,11 @@ fn tolerance_nanos(s: &NodeSettings) -> i64 {
 impl NodeCore {
     /// A node core for the model `params` with `solver` settings.
     pub fn new(params: RingPackParams, solver: &SolverParams, settings: NodeSettings) -> Self {
+        let sim = Simulation::new(params, solver);
+        let groove_full_oil_kg = sim.pack.groove_full_oil_kg();
+        let groove_oil = vec![GrooveOil::Within; groove_full_oil_kg.len()];
         Self {
-            sim: Simulation::new(params, solver),
+            sim,
             settings,
             counters: Counters::default(),
             pending_p: BTreeMap::new(),
@@ -198,6 +245,8 @@ impl NodeCore {
             origin_nanos: 0,
             restart_next: false,
             gap_reject: None,
+            groove_full_oil_kg,
+            groove_oil,
         }
     }
 
@@ -602,6 +651,7 @@ impl NodeCore {
                 let out =
                     outputs::build(&self.sim, &adv.observation, &sample, stamp, with_profiles);
                 events.push(Event::Outputs(Box::new(out)));
+                self.check_groove_oil(&adv.observation, stamp, &mut events);
             }
             Err(e) => {
                 self.restart_next = true;
@@ -614,6 +664,68 @@ impl NodeCore {
             }
         }
         events
+    }
+
+    /// Reports a groove's oil leaving 0 .. 100 % of its groove-back volume (WARN) and coming
+    /// back (OK), each once per excursion.
+    fn check_groove_oil(&mut self, obs: &Observation, stamp: Time, events: &mut Vec<Event>) {
+        for i in 0..self.groove_oil.len() {
+            let (Some(r), Some(&full)) = (obs.rings.get(i), self.groove_full_oil_kg.get(i)) else {
+                continue;
+            };
+            let fill = groove_oil_fill(r.groove_oil_kg, full);
+            if !fill.is_finite() {
+                continue;
+            }
+            let was = self.groove_oil[i];
+            let now = was.next(fill);
+            if now == was {
+                continue;
+            }
+            self.groove_oil[i] = now;
+            let name = &self.sim.pack.params.ring_names[i];
+            let pct = fill * 100.0;
+            let (level, detail) = match now {
+                GrooveOil::Below => (
+                    DiagnosticStatus::WARN,
+                    format!(
+                        "the {name} groove's oil is below 0 ({pct:.1} % of its groove-back \
+                         volume): its TID/BID reservoirs gave the flanks more oil than the groove \
+                         held{}",
+                        if self.sim.pack.params.rings[i].inner_reservoirs_follow_groove_oil {
+                            String::new()
+                        } else {
+                            format!(
+                                " (fixed reservoirs; rings.{name}.\
+                                 inner_reservoirs_follow_groove_oil: true dries them instead)"
+                            )
+                        }
+                    ),
+                ),
+                GrooveOil::Above => (
+                    DiagnosticStatus::WARN,
+                    format!(
+                        "the {name} groove's oil is above its groove-back volume ({pct:.1} %): \
+                         the model keeps the excess in the groove"
+                    ),
+                ),
+                GrooveOil::Within => (
+                    DiagnosticStatus::OK,
+                    format!(
+                        "the {name} groove's oil is back within its groove-back volume \
+                         ({pct:.1} %)"
+                    ),
+                ),
+            };
+            events.push(self.diag(
+                level,
+                Reason::GrooveOilRange,
+                stamp,
+                "sample",
+                detail,
+                false,
+            ));
+        }
     }
 
     /// Applies a run-time change of a reservoir height parameter
@@ -673,4 +785,27 @@ fn take_nearest<T>(map: &mut BTreeMap<i64, T>, n: i64, tol: i64) -> Option<T> {
         .min_by_key(|(k, _)| (**k - n).unsigned_abs())
         .map(|(k, _)| *k)?;
     map.remove(&best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groove_oil_is_out_at_once_and_back_only_inside_the_margin() {
+        use GrooveOil::*;
+        let m = GROOVE_OIL_REARM_FRACTION;
+        assert_eq!(Within.next(0.0), Within);
+        assert_eq!(Within.next(1.0), Within);
+        assert_eq!(Within.next(-1e-12), Below);
+        assert_eq!(Within.next(1.0 + 1e-12), Above);
+        // hovering just inside a bound after an excursion is not a return
+        assert_eq!(Below.next(0.5 * m), Below);
+        assert_eq!(Above.next(1.0 - 0.5 * m), Above);
+        assert_eq!(Below.next(m), Within);
+        assert_eq!(Above.next(1.0 - m), Within);
+        // straight from one side to the other
+        assert_eq!(Below.next(1.5), Above);
+        assert_eq!(Above.next(-0.5), Below);
+    }
 }
