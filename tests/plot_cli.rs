@@ -1,26 +1,12 @@
 //! `ringpack plot` end to end: `simulate` one cycle of the HD baseline (6 cells), plot
 //! it, check every figure file; a bad input directory exits with code 2 naming the file.
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::process::Command;
 
+use common::{config_path, fresh_dir, simulate_hd, RINGPACK};
 use ringpack::io::config::Config;
-
-const BIN: &str = env!("CARGO_BIN_EXE_ringpack");
-
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn hd_config() -> PathBuf {
-    repo().join("config/hd_diesel_baseline.yaml")
-}
-
-fn fresh(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
 
 /// (file stem, text its SVG must contain)
 fn expected(ring_names: &[String]) -> Vec<(String, &'static str)> {
@@ -43,21 +29,15 @@ fn expected(ring_names: &[String]) -> Vec<(String, &'static str)> {
 
 #[test]
 fn plot_writes_every_figure_as_png_and_svg() {
-    let sim = fresh("plot_sim");
-    let figs = fresh("plot_figs");
-    let run = Command::new(BIN)
-        .args(["simulate", "--cycles", "1", "--cells", "6", "--config"])
-        .arg(hd_config())
-        .arg("--out")
-        .arg(&sim)
-        .output()
-        .expect("run ringpack simulate");
+    let sim = fresh_dir("plot_sim");
+    let figs = fresh_dir("plot_figs");
+    let run = simulate_hd("6", &sim, &[]);
     assert!(
         run.status.success(),
         "simulate: {}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let run = Command::new(BIN)
+    let run = Command::new(RINGPACK)
         .arg("plot")
         .arg("--input")
         .arg(&sim)
@@ -68,7 +48,7 @@ fn plot_writes_every_figure_as_png_and_svg() {
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "plot: {stderr}");
 
-    let cfg = Config::load(&hd_config()).expect("config");
+    let cfg = Config::load(&config_path()).expect("config");
     for (stem, text) in expected(&cfg.ring_pack.ring_names) {
         let png = figs.join(format!("{stem}.png"));
         let bytes = std::fs::read(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
@@ -100,9 +80,9 @@ fn plot_writes_every_figure_as_png_and_svg() {
 
 #[test]
 fn plot_of_a_bad_directory_exits_2_naming_the_missing_file() {
-    let dir = fresh("plot_bad_input");
+    let dir = fresh_dir("plot_bad_input");
     std::fs::create_dir_all(&dir).expect("mkdir");
-    let run = Command::new(BIN)
+    let run = Command::new(RINGPACK)
         .arg("plot")
         .arg("--input")
         .arg(&dir)
@@ -120,7 +100,7 @@ fn plot_of_a_bad_directory_exits_2_naming_the_missing_file() {
         r#"{"cycles": 1, "engine_speed_rpm": 1800.0, "blowby_l_per_min": 1.0, "rings": []}"#,
     )
     .expect("write");
-    let run = Command::new(BIN)
+    let run = Command::new(RINGPACK)
         .arg("plot")
         .arg("--input")
         .arg(&dir)
@@ -131,7 +111,7 @@ fn plot_of_a_bad_directory_exits_2_naming_the_missing_file() {
     assert!(stderr.contains("timeseries.csv"), "{stderr}");
 
     // not a directory at all
-    let run = Command::new(BIN)
+    let run = Command::new(RINGPACK)
         .args(["plot", "--input"])
         .arg(dir.join("nope"))
         .output()

@@ -1,40 +1,12 @@
 //! `ringpack simulate` end to end: the built binary on the HD baseline (1 cycle, 8 cells),
 //! the files it writes, and exit code 2 with a clear message on bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::process::Command;
+
+use common::{config_path, fresh_dir, repo_root, simulate_hd, RINGPACK};
 use ringpack::io::config::Config;
-
-const BIN: &str = env!("CARGO_BIN_EXE_ringpack");
-
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn hd_config() -> PathBuf {
-    repo().join("config/hd_diesel_baseline.yaml")
-}
-
-fn out_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-/// `ringpack simulate` of one HD baseline cycle at `cells` per flank into `out`, with
-/// `-p` overrides.
-fn simulate_hd(cells: &str, out: &Path, overrides: &[&str]) -> Output {
-    let mut cmd = Command::new(BIN);
-    cmd.args(["simulate", "--cycles", "1", "--cells", cells, "--config"])
-        .arg(hd_config())
-        .arg("--out")
-        .arg(out);
-    for o in overrides {
-        cmd.args(["-p", o]);
-    }
-    cmd.output().expect("run ringpack")
-}
 
 /// The lines of `stdout` that are warnings.
 fn warnings(stdout: &str) -> Vec<&str> {
@@ -51,7 +23,7 @@ fn number(v: &serde_json::Value, what: &str) -> f64 {
 
 #[test]
 fn simulate_writes_timeseries_profiles_and_summary() {
-    let out = out_dir("simulate_hd_1cycle");
+    let out = fresh_dir("simulate_hd_1cycle");
     let run = simulate_hd("8", &out, &[]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     let stdout = String::from_utf8_lossy(&run.stdout);
@@ -62,7 +34,7 @@ fn simulate_writes_timeseries_profiles_and_summary() {
     // not a terminal: one line per cycle instead of a progress bar
     assert!(stderr.contains("cycle 1/1"), "{stderr}");
 
-    let cfg = Config::load(&hd_config()).expect("config");
+    let cfg = Config::load(&config_path()).expect("config");
     let names = &cfg.ring_pack.ring_names;
 
     // time series
@@ -234,7 +206,7 @@ fn simulate_writes_timeseries_profiles_and_summary() {
 /// oil range and warns for that groove only; likewise for one whose inventory goes below 0.
 #[test]
 fn overfilled_and_dry_grooves_are_warned_about() {
-    let out = out_dir("simulate_overfilled");
+    let out = fresh_dir("simulate_overfilled");
     let run = simulate_hd("6", &out, &["rings.top.initial_groove_oil_fill=0.99"]);
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}");
@@ -270,7 +242,7 @@ fn overfilled_and_dry_grooves_are_warned_about() {
 
     // an empty top groove with 40 um TID/BID reservoirs: they feed its flanks oil it does
     // not hold, and its inventory goes below 0
-    let out = out_dir("simulate_dry_groove");
+    let out = fresh_dir("simulate_dry_groove");
     let run = simulate_hd(
         "6",
         &out,
@@ -293,9 +265,9 @@ fn overfilled_and_dry_grooves_are_warned_about() {
 
 #[test]
 fn missing_config_file_exits_with_code_2_naming_the_file() {
-    let out = out_dir("simulate_missing_config");
-    let bad = repo().join("config/no_such_engine.yaml");
-    let run = Command::new(BIN)
+    let out = fresh_dir("simulate_missing_config");
+    let bad = repo_root().join("config/no_such_engine.yaml");
+    let run = Command::new(RINGPACK)
         .args(["simulate", "--cycles", "1", "--config"])
         .arg(&bad)
         .arg("--out")
@@ -310,9 +282,9 @@ fn missing_config_file_exits_with_code_2_naming_the_file() {
 
 #[test]
 fn out_of_range_cells_exit_with_code_2() {
-    let run = Command::new(BIN)
+    let run = Command::new(RINGPACK)
         .args(["bench", "--cells", "1", "--config"])
-        .arg(hd_config())
+        .arg(config_path())
         .output()
         .expect("run ringpack");
     assert_eq!(run.status.code(), Some(2));

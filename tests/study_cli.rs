@@ -3,27 +3,19 @@
 //! checks the per-case outputs and figures, the study table and the comparison figures,
 //! `--list`, and the errors for an unknown study or case.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_ringpack");
-
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fresh(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use common::{fresh_dir, repo_root, RINGPACK};
 
 fn study(args: &[&str], out: &Path) -> Output {
-    Command::new(BIN)
+    Command::new(RINGPACK)
         .arg("study")
         .args(args)
         .arg("--config-dir")
-        .arg(repo().join("config"))
+        .arg(repo_root().join("config"))
         .arg("--out")
         .arg(out)
         .output()
@@ -44,7 +36,7 @@ fn png(path: &Path) {
 
 #[test]
 fn diesel_sweep_two_cases_writes_cases_table_and_comparisons() {
-    let out = fresh("study_bod2");
+    let out = fresh_dir("study_bod2");
     let run = study(
         &[
             "diesel-bod2",
@@ -126,7 +118,7 @@ fn diesel_sweep_two_cases_writes_cases_table_and_comparisons() {
 
 #[test]
 fn transient_writes_groove_filling_and_pictures_by_cycle() {
-    let out = fresh("study_transient");
+    let out = fresh_dir("study_transient");
     let run = study(
         &["transient-110mbar", "--cells", "6", "--cycles", "3"],
         &out,
@@ -166,7 +158,7 @@ fn transient_writes_groove_filling_and_pictures_by_cycle() {
 /// the configured 10 %).
 #[test]
 fn overrides_apply_to_every_case() {
-    let out = fresh("study_override");
+    let out = fresh_dir("study_override");
     let key = "rings.top.inner_reservoirs_follow_groove_oil=true";
     let run = study(
         &[
@@ -231,8 +223,8 @@ fn overrides_apply_to_every_case() {
 
 #[test]
 fn list_and_errors() {
-    let out = fresh("study_errors");
-    let run = Command::new(BIN)
+    let out = fresh_dir("study_errors");
+    let run = Command::new(RINGPACK)
         .args(["study", "--list"])
         .output()
         .expect("run");

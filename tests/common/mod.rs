@@ -1,8 +1,10 @@
-//! Shared helpers of the node tests: the test configuration (HD baseline at 6 cells), unique
+//! Shared helpers of the integration tests: the test configuration (HD baseline at 6 cells),
+//! the `ringpack` binary and a `simulate` run of it, fresh output directories, unique
 //! DDS domain ids, comparisons, and the runner of the Python interop checks.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU16, Ordering};
 
 use ringpack::io::config::Config;
@@ -84,6 +86,30 @@ pub fn max_rel_diff<T: serde::Serialize>(a: &T, b: &T) -> Option<f64> {
 /// The repository's root directory.
 pub fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The `ringpack` binary the tests run.
+pub const RINGPACK: &str = env!("CARGO_BIN_EXE_ringpack");
+
+/// The directory `name` under Cargo's temporary directory for tests, emptied.
+pub fn fresh_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// `ringpack simulate` of one cycle of the default configuration ([`config_path`]) at
+/// `cells` per flank into `out`, with `-p` overrides.
+pub fn simulate_hd(cells: &str, out: &Path, overrides: &[&str]) -> Output {
+    let mut cmd = Command::new(RINGPACK);
+    cmd.args(["simulate", "--cycles", "1", "--cells", cells, "--config"])
+        .arg(config_path())
+        .arg("--out")
+        .arg(out);
+    for o in overrides {
+        cmd.args(["-p", o]);
+    }
+    cmd.output().expect("run ringpack simulate")
 }
 
 /// Run the Python interop check `tests/interop/SCRIPT` with `--msg-dir msg/msg` and
