@@ -56,7 +56,10 @@ fn outer_oil_in(t: &Totals) -> f64 {
 /// each to a relative error below 1e-9 of the mean inventory. This holds to the Newton
 /// tolerance and round-off because every storage row is "storage now - storage before +
 /// dt * net outflow = 0" (backward Euler) and the `Totals` integrate the very fluxes of
-/// the converged end-of-step state with the same `dt` (thesis eqs. 2.20a-d, i-n).
+/// the converged end-of-step state with the same `dt` (thesis eqs. 2.20a-d, i-n). The gas
+/// figure (1e-10 or less) does not fall with the Newton tolerance: it comes from the
+/// firing window's open flanks, whose rows end at the rounding of their pressures
+/// (`docs/model.md`).
 ///
 /// The inventories are recomputed from their parts in the `Observation`, the outer oil
 /// inflow from the per-reservoir integrals, and the per-groove oil balance is checked
