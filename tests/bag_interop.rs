@@ -390,10 +390,22 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
     for (ri, name) in ["top", "second", "oil_control"].iter().enumerate() {
         let p = format!("ring{}_{name}_", ri + 1);
         let lift = col(&format!("{p}lift_m"));
+        let fill = col(&format!("{p}groove_oil_fill"));
+        let tid = col(&format!("{p}reservoir_tid_m"));
+        let configured_tid = cfg.ring_pack.rings[ri].reservoirs.tid_m;
         let up = col(&format!("{p}mid_clearance_upper_m"));
         let lo = col(&format!("{p}mid_clearance_lower_m"));
         for k in 0..n {
             assert_eq!(lift[k], rs[k].rings[ri].lift);
+            assert_eq!(fill[k], of[k].groove_oil_fill[ri]);
+            assert!(
+                0.0 < fill[k] && fill[k] < 1.0,
+                "{p}groove_oil_fill {}",
+                fill[k]
+            );
+            // fixed reservoirs (the example file): the configured height at every sample
+            assert_eq!(tid[k], of[k].tid_reservoir_height[ri]);
+            assert_eq!(tid[k], configured_tid, "{p}reservoir_tid_m at sample {k}");
             // Rebuilt from the profiles, lift and twist: equal to the model's own mid-flank
             // clearance up to rounding.
             for (got, want, what) in [

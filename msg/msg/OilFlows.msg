@@ -30,3 +30,17 @@ float64[] groove_oil_mass
 
 # d(groove_oil_mass)/dt, kg/s.
 float64[] groove_fill_rate
+
+# Oil reservoir height at each boundary at this sample, m: as configured or set at run time
+# (rings.<ring>.reservoirs.<e>_m); with rings.<ring>.inner_reservoirs_follow_groove_oil, TID and
+# BID are that value times groove_oil_mass over the groove's initial oil (0 when it is at or
+# below 0).
+float64[] tod_reservoir_height
+float64[] tid_reservoir_height
+float64[] bid_reservoir_height
+float64[] bod_reservoir_height
+
+# groove_oil_mass as a fraction of the oil that fills the whole groove back (the volume
+# rings.<ring>.initial_groove_oil_fill is a fraction of); below 0 or above 1 when the model's
+# inventory leaves the groove's volume (see the groove_oil_range diagnostic).
+float64[] groove_oil_fill

@@ -1274,7 +1274,9 @@ fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
     let mut flank = Vec::new();
     for (k, (prefix, name)) in rings.iter().enumerate() {
         let f = format!("{prefix}groove_oil_fill");
-        if !ts.has(&f) {
+        let flank_oil = format!("{prefix}flank_oil_kg");
+        // a recording (`ros::bag::read`) has the fill but not the flank oil
+        if !ts.has(&f) || !ts.has(&flank_oil) {
             return Ok(None);
         }
         let pts = |col: &str, scale: f64| -> Result<Vec<(f64, f64)>, CliError> {
@@ -1293,7 +1295,7 @@ fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
         });
         flank.push(Series {
             label: name.clone(),
-            points: pts(&format!("{prefix}flank_oil_kg"), 1e6)?,
+            points: pts(&flank_oil, 1e6)?,
             kind: Kind::Line,
             color: k,
         });

@@ -392,6 +392,17 @@ pub struct OilFlows {
     pub groove_oil_mass: Vec<f64>,
     /// Rate of change of each groove's oil mass, kg/s.
     pub groove_fill_rate: Vec<f64>,
+    /// Oil reservoir height at the top OD boundary at this sample, m.
+    pub tod_reservoir_height: Vec<f64>,
+    /// Oil reservoir height at the top ID boundary at this sample, m (follows the groove oil
+    /// with `inner_reservoirs_follow_groove_oil`).
+    pub tid_reservoir_height: Vec<f64>,
+    /// Oil reservoir height at the bottom ID boundary at this sample, m (as TID).
+    pub bid_reservoir_height: Vec<f64>,
+    /// Oil reservoir height at the bottom OD boundary at this sample, m.
+    pub bod_reservoir_height: Vec<f64>,
+    /// `groove_oil_mass` as a fraction of the oil that fills the whole groove back.
+    pub groove_oil_fill: Vec<f64>,
 }
 
 /// `ringpack_msgs/FlankProfile`: one flank clearance cell by cell from ID to OD (an element of

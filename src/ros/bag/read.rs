@@ -12,7 +12,8 @@
 //!   where it was not recorded);
 //! - per ring: motion, every force and moment term and the totals, `contact_upper/lower`,
 //!   clearance and oil film at TOD/TID/BID/BOD, the five gas paths, the reservoir oil flows
-//!   and their accumulation, `groove_oil_kg`, `groove_fill_rate_kg_per_s`, and
+//!   and their accumulation, `groove_oil_kg`, `groove_oil_fill`, `groove_fill_rate_kg_per_s`,
+//!   the reservoir heights `reservoir_<e>_m`, and
 //!   `mid_clearance_upper_m`/`mid_clearance_lower_m` (see below);
 //! - per unknown region `<region>_pressure_pa`, `<region>_gas_mass_kg`; `blowby_kg_per_s`,
 //!   `blowby_cycle_kg`, `reverse_flow_cycle_kg`.
@@ -105,6 +106,54 @@ fn decode_into<M: RosMessage + DeserializeOwned>(
     })
 }
 
+/// `ringpack_msgs/OilFlows` as recorded before it carried the reservoir heights and the
+/// groove fill (the fields up to `groove_fill_rate`).
+#[derive(serde::Deserialize)]
+struct OilFlowsWithoutHeights {
+    header: crate::ros::msgs::std_msgs::Header,
+    crank_angle: f64,
+    ring_names: Vec<String>,
+    tod: Vec<f64>,
+    tid: Vec<f64>,
+    bid: Vec<f64>,
+    bod: Vec<f64>,
+    tod_accumulated: Vec<f64>,
+    tid_accumulated: Vec<f64>,
+    bid_accumulated: Vec<f64>,
+    bod_accumulated: Vec<f64>,
+    groove_oil_mass: Vec<f64>,
+    groove_fill_rate: Vec<f64>,
+}
+
+/// An `OilFlows` message; one recorded with the older definition
+/// ([`OilFlowsWithoutHeights`]) is read with the new fields empty (their columns NaN).
+fn decode_oil_flows(
+    path: &Path,
+    topic: &str,
+    data: &[u8],
+    count: &mut BTreeMap<String, usize>,
+) -> Result<OilFlows, RecordingError> {
+    decode_into(path, topic, data, count).or_else(|e| {
+        let o: OilFlowsWithoutHeights = from_wire(data).map_err(|_| e)?;
+        Ok(OilFlows {
+            header: o.header,
+            crank_angle: o.crank_angle,
+            ring_names: o.ring_names,
+            tod: o.tod,
+            tid: o.tid,
+            bid: o.bid,
+            bod: o.bod,
+            tod_accumulated: o.tod_accumulated,
+            tid_accumulated: o.tid_accumulated,
+            bid_accumulated: o.bid_accumulated,
+            bod_accumulated: o.bod_accumulated,
+            groove_oil_mass: o.groove_oil_mass,
+            groove_fill_rate: o.groove_fill_rate,
+            ..OilFlows::default()
+        })
+    })
+}
+
 /// The mid-flank clearance of a profile (middle cell or mean of the two middle ones).
 fn mid_of(p: &FlankProfile) -> Option<f64> {
     let n = p.clearance.len();
@@ -156,7 +205,7 @@ pub fn read_recording(path: &Path) -> Result<SimulateOutput, RecordingError> {
             let v: GasFlows = decode_into(path, topic, data, &mut count)?;
             d.gas.insert(key(v.header.stamp), v);
         } else if t == OilFlows::full_name() {
-            let v: OilFlows = decode_into(path, topic, data, &mut count)?;
+            let v = decode_oil_flows(path, topic, data, &mut count)?;
             d.oil.insert(key(v.header.stamp), v);
         } else if t == PistonKinematics::full_name() {
             let v: PistonKinematics = decode_into(path, topic, data, &mut count)?;
@@ -387,7 +436,7 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
                 .collect()
         };
         type OilField = (&'static str, fn(&OilFlows) -> &Vec<f64>);
-        let oil_fields: [OilField; 10] = [
+        let oil_fields: [OilField; 15] = [
             ("oil_flow_tod_kg_per_s", |o| &o.tod),
             ("oil_flow_tid_kg_per_s", |o| &o.tid),
             ("oil_flow_bid_kg_per_s", |o| &o.bid),
@@ -398,6 +447,11 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
             ("oil_accumulated_bod_kg", |o| &o.bod_accumulated),
             ("groove_oil_kg", |o| &o.groove_oil_mass),
             ("groove_fill_rate_kg_per_s", |o| &o.groove_fill_rate),
+            ("groove_oil_fill", |o| &o.groove_oil_fill),
+            ("reservoir_tod_m", |o| &o.tod_reservoir_height),
+            ("reservoir_tid_m", |o| &o.tid_reservoir_height),
+            ("reservoir_bid_m", |o| &o.bid_reservoir_height),
+            ("reservoir_bod_m", |o| &o.bod_reservoir_height),
         ];
         for (c, f) in oil_fields {
             cols.push((format!("{prefix}{c}"), oil_at(f)));
@@ -526,6 +580,45 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn oil_flows_of_the_older_definition_are_read_with_the_new_fields_empty() {
+        #[derive(serde::Serialize)]
+        struct Older {
+            header: crate::ros::msgs::std_msgs::Header,
+            crank_angle: f64,
+            ring_names: Vec<String>,
+            flows: [Vec<f64>; 10],
+        }
+        let older = Older {
+            header: crate::ros::msgs::std_msgs::Header::default(),
+            crank_angle: 1.5,
+            ring_names: vec!["top".into()],
+            flows: std::array::from_fn(|k| vec![k as f64]),
+        };
+        let bytes = crate::ros::cdr::to_wire(&older).expect("encode");
+        let mut count = BTreeMap::new();
+        let o = decode_oil_flows(Path::new("bag"), "/oil", &bytes, &mut count).expect("decode");
+        assert_eq!(o.crank_angle, 1.5);
+        assert_eq!(o.tod, vec![0.0]);
+        assert_eq!(o.groove_fill_rate, vec![9.0]);
+        assert!(o.tid_reservoir_height.is_empty() && o.groove_oil_fill.is_empty());
+        // the current definition is read as it is
+        let now = OilFlows {
+            groove_oil_fill: vec![0.25],
+            tid_reservoir_height: vec![5e-6],
+            ..OilFlows::default()
+        };
+        let bytes = crate::ros::cdr::to_wire(&now).expect("encode");
+        assert_eq!(
+            decode_oil_flows(Path::new("bag"), "/oil", &bytes, &mut count).expect("decode"),
+            now
+        );
+        // bytes of neither are the first decoder's error
+        let e = decode_oil_flows(Path::new("bag"), "/oil", &bytes[..9], &mut count)
+            .expect_err("too short");
+        assert!(e.to_string().contains("/oil: message 2"), "{e}");
+    }
 
     #[test]
     fn x_mid_fit_recovers_the_lever_arm() {

@@ -22,7 +22,7 @@
 //!   `rho_n = 101325 Pa / (R * 273.15 K)`, `R` the configured gas constant.
 
 use crate::physics::layout::Side;
-use crate::physics::system::Observation;
+use crate::physics::system::{groove_oil_fill, Observation};
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::std_msgs::Header;
 use crate::ros::msgs::{
@@ -202,6 +202,7 @@ pub fn build(
             })
             .collect()
     };
+    let height = |k: usize| -> Vec<f64> { obs.rings.iter().map(|r| r.reservoir_m[k]).collect() };
     let oil_flows = OilFlows {
         header: header.clone(),
         crank_angle: angle,
@@ -219,6 +220,16 @@ pub fn build(
             .rings
             .iter()
             .map(|r| r.groove_fill_rate_kg_per_s)
+            .collect(),
+        tod_reservoir_height: height(0),
+        tid_reservoir_height: height(1),
+        bid_reservoir_height: height(2),
+        bod_reservoir_height: height(3),
+        groove_oil_fill: obs
+            .rings
+            .iter()
+            .zip(pack.groove_full_oil_kg())
+            .map(|(r, full)| groove_oil_fill(r.groove_oil_kg, full))
             .collect(),
     };
 
