@@ -453,6 +453,9 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
         "ring2_second_oil_accumulated",
         "region_pressures",
         "region_pressures_log",
+        // 0 ..= 720 deg is two cycles (the end sample starts the second): the groove oil
+        // fill from OilFlows.groove_oil_fill (no flank-oil panel: not in the messages)
+        "groove_filling",
     ] {
         for ext in ["png", "svg"] {
             let p = figs.join(format!("{f}.{ext}"));

@@ -1142,7 +1142,29 @@ pub fn groove_figure(
     }))
 }
 
-/// The profile angles of `ring` in cycle `cycle` of profiles.csv, in 1e-6 deg, sorted.
+/// The most groove pictures in one figure, and the most by-cycle figures per ring: a
+/// simulate run has a few profile angles (`output.profile_crank_angles_deg`) and cycles, a
+/// recording a profile every `node.profile_every_n` samples, which unbounded made a figure
+/// of some 300 unreadable panels and a by-cycle figure for every one of 144 angles.
+pub const MAX_GROOVE_PICTURES: usize = 12;
+
+/// At most `max` of `items`, evenly spread over them by index, the first and the last
+/// included; all of them if there are no more than `max`.
+fn spread<T: Clone>(items: &[T], max: usize) -> Vec<T> {
+    let n = items.len();
+    if n <= max {
+        return items.to_vec();
+    }
+    if max <= 1 {
+        return items.first().cloned().into_iter().collect();
+    }
+    (0..max)
+        .map(|k| items[(k * (n - 1) + (max - 1) / 2) / (max - 1)].clone())
+        .collect()
+}
+
+/// The profile angles of `ring` in cycle `cycle` of profiles.csv, in 1e-6 deg, sorted; at
+/// most [`MAX_GROOVE_PICTURES`] of them, spread over the cycle.
 fn profile_angles(cells: &[ProfileCell], ring: &str, cycle: i64) -> Vec<i64> {
     let mut angles: Vec<i64> = cells
         .iter()
@@ -1151,7 +1173,7 @@ fn profile_angles(cells: &[ProfileCell], ring: &str, cycle: i64) -> Vec<i64> {
         .collect();
     angles.sort_unstable();
     angles.dedup();
-    angles
+    spread(&angles, MAX_GROOVE_PICTURES)
 }
 
 /// The groove pictures of `ring` at every profile angle of cycle `cycle` (or, if that
@@ -1211,7 +1233,8 @@ pub fn panel_columns(n: usize) -> usize {
 /// For every profile angle found in more than one cycle of profiles.csv: the groove
 /// pictures of `ring` at that angle, one panel per cycle (thesis Fig. 4-36: the lower
 /// top-ring groove at 363 deg over the cycles of a transient). Named
-/// `<prefix>groove_film_cycles_<angle>deg`.
+/// `<prefix>groove_film_cycles_<angle>deg`. At most [`MAX_GROOVE_PICTURES`] angles and
+/// cycles per figure, each spread over those there are (the first and the last kept).
 fn groove_film_by_cycle_figures(
     ts: &TimeSeries,
     cells: &[ProfileCell],
@@ -1225,13 +1248,16 @@ fn groove_film_by_cycle_figures(
             .or_default()
             .push(c.cycle);
     }
+    let repeated: Vec<(i64, Vec<i64>)> = by_angle
+        .into_iter()
+        .filter_map(|(a, mut cycles)| {
+            cycles.sort_unstable();
+            cycles.dedup();
+            (cycles.len() >= 2).then(|| (a, spread(&cycles, MAX_GROOVE_PICTURES)))
+        })
+        .collect();
     let mut figs = Vec::new();
-    for (a, mut cycles) in by_angle {
-        cycles.sort_unstable();
-        cycles.dedup();
-        if cycles.len() < 2 {
-            continue;
-        }
+    for (a, cycles) in spread(&repeated, MAX_GROOVE_PICTURES) {
         let angle = a as f64 * 1e-6;
         let labels: Vec<String> = cycles
             .iter()
@@ -1262,43 +1288,47 @@ fn groove_film_by_cycle_figures(
 
 /// Groove filling over the whole run (thesis Fig. 4-37, 4-38): each ring's groove oil
 /// (% of its groove-back volume, column `groove_oil_fill`) and the oil in its flank
-/// clearances (mg) against the cycle number (crank angle / 720 deg, 0 = start of the run).
-/// `None` if the run has fewer than two cycles or lacks the columns.
+/// clearances (mg, column `flank_oil_kg`; a recording has no such column and gets the first
+/// panel only) against the cycle number (crank angle / 720 deg, 0 = start of the run).
+/// `None` if the run has fewer than two cycles or no groove fill.
 fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
     if ts.cycles()?.len() < 2 {
         return Ok(None);
     }
     let rings = ts.rings();
     let angle = ts.column("crank_angle_deg")?;
+    let pts = |col: &str, scale: f64| -> Result<Vec<(f64, f64)>, CliError> {
+        let v = ts.column(col)?;
+        Ok(angle
+            .iter()
+            .zip(v)
+            .map(|(a, v)| (a / 720.0, scale * v))
+            .collect())
+    };
+    let with_flank_oil = rings
+        .iter()
+        .all(|(prefix, _)| ts.has(&format!("{prefix}flank_oil_kg")));
     let mut fill = Vec::new();
     let mut flank = Vec::new();
     for (k, (prefix, name)) in rings.iter().enumerate() {
         let f = format!("{prefix}groove_oil_fill");
-        let flank_oil = format!("{prefix}flank_oil_kg");
-        // a recording (`ros::bag::read`) has the fill but not the flank oil
-        if !ts.has(&f) || !ts.has(&flank_oil) {
+        if !ts.has(&f) {
             return Ok(None);
         }
-        let pts = |col: &str, scale: f64| -> Result<Vec<(f64, f64)>, CliError> {
-            let v = ts.column(col)?;
-            Ok(angle
-                .iter()
-                .zip(v)
-                .map(|(a, v)| (a / 720.0, scale * v))
-                .collect())
-        };
         fill.push(Series {
             label: name.clone(),
             points: pts(&f, 100.0)?,
             kind: Kind::Line,
             color: k,
         });
-        flank.push(Series {
-            label: name.clone(),
-            points: pts(&flank_oil, 1e6)?,
-            kind: Kind::Line,
-            color: k,
-        });
+        if with_flank_oil {
+            flank.push(Series {
+                label: name.clone(),
+                points: pts(&format!("{prefix}flank_oil_kg"), 1e6)?,
+                kind: Kind::Line,
+                color: k,
+            });
+        }
     }
     let panel = |title: &str, y: &str, series| Panel {
         title: title.to_string(),
@@ -1309,6 +1339,18 @@ fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
         x_range: None,
         y_zero: true,
     };
+    let mut panels = vec![panel(
+        "groove oil (groove back), % of the groove-back volume",
+        "groove oil fill (%)",
+        fill,
+    )];
+    if with_flank_oil {
+        panels.push(panel(
+            "oil in the flank clearances (both flanks)",
+            "flank oil (mg)",
+            flank,
+        ));
+    }
     Ok(Some(Figure {
         name: "groove_filling".into(),
         title: format!(
@@ -1316,18 +1358,7 @@ fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
             (angle.last().copied().unwrap_or(0.0) - angle.first().copied().unwrap_or(0.0)) / 720.0
         ),
         columns: 1,
-        panels: vec![
-            panel(
-                "groove oil (groove back), % of the groove-back volume",
-                "groove oil fill (%)",
-                fill,
-            ),
-            panel(
-                "oil in the flank clearances (both flanks)",
-                "flank oil (mg)",
-                flank,
-            ),
-        ],
+        panels,
     }))
 }
 
@@ -1354,6 +1385,64 @@ mod tests {
     /// The y values of polygon `k` at its first and last point of the lower edge.
     fn poly(p: &Panel, k: usize) -> &[(f64, f64)] {
         &p.series[k].points
+    }
+
+    #[test]
+    fn spread_keeps_the_ends_and_spaces_the_rest_evenly() {
+        let v: Vec<i64> = (0..144).map(|k| 5 * k).collect();
+        let s = spread(&v, MAX_GROOVE_PICTURES);
+        assert_eq!(s.len(), MAX_GROOVE_PICTURES);
+        assert_eq!((s[0], s[11]), (0, 715));
+        // 143 / 11 = 13 indices apart, i.e. every 65 deg
+        assert!(s.windows(2).all(|w| w[1] - w[0] == 65), "{s:?}");
+        assert_eq!(spread(&v[..12], 12), v[..12].to_vec());
+        assert_eq!(spread(&v[..13], 12).len(), 12);
+        assert_eq!(spread(&v, 1), vec![0]);
+        assert!(spread(&Vec::<i64>::new(), 12).is_empty());
+    }
+
+    #[test]
+    fn a_recording_s_many_profiles_give_bounded_groove_figures() {
+        // profiles every 5 deg over 20 cycles, as a recording with node.profile_every_n
+        let (cycles, per_cycle) = (20_i64, 144_usize);
+        let mut cells = Vec::new();
+        for c in 0..cycles {
+            for k in 0..per_cycle {
+                let a = 5.0 * k as f64;
+                for flank in ["upper", "lower"] {
+                    for j in 0..2 {
+                        let mut p = cell(flank, j, (j as f64 - 0.5) * 2e-3, 10e-6, 4e-6);
+                        (p.cycle, p.cycle_angle_deg) = (c, a);
+                        p.crank_angle_deg = 720.0 * c as f64 + a;
+                        cells.push(p);
+                    }
+                }
+            }
+        }
+        let rows = cycles as usize * per_cycle;
+        let ts = TimeSeries::from_columns(
+            Path::new("recording"),
+            vec![
+                (
+                    "crank_angle_deg".into(),
+                    (0..rows).map(|k| 5.0 * k as f64).collect(),
+                ),
+                ("ring1_top_lift_m".into(), vec![5e-6; rows]),
+                ("ring1_top_twist_rad".into(), vec![0.0; rows]),
+            ],
+        )
+        .expect("time series");
+        let fig = groove_film_figure(&ts, &cells, "top", "ring1_top_", 3)
+            .expect("figure")
+            .expect("some profiles");
+        assert_eq!(fig.panels.len(), MAX_GROOVE_PICTURES, "{}", fig.title);
+        let by_cycle =
+            groove_film_by_cycle_figures(&ts, &cells, "top", "ring1_top_").expect("figures");
+        assert_eq!(by_cycle.len(), MAX_GROOVE_PICTURES);
+        assert_eq!(by_cycle[0].name, "ring1_top_groove_film_cycles_0deg");
+        for f in &by_cycle {
+            assert_eq!(f.panels.len(), MAX_GROOVE_PICTURES, "{}", f.name);
+        }
     }
 
     #[test]
