@@ -813,7 +813,8 @@ pub fn build_figures(data: &SimulateOutput, cycle: Option<i64>) -> Result<Vec<Fi
 }
 
 /// Pressure along each flank of ring `ring` at every profile angle of cycle `cycle` (or,
-/// if that cycle has none, of the cycle that has profiles).
+/// if that cycle has none, of the cycle that has profiles); at most [`MAX_PROFILE_ANGLES`]
+/// of them, spread over the cycle.
 fn profile_figure(cells: &[ProfileCell], ring: &str, cycle: i64, name: &str, tag: &str) -> Figure {
     let mine: Vec<&ProfileCell> = cells.iter().filter(|c| c.ring == ring).collect();
     let use_cycle = if mine.iter().any(|c| c.cycle == cycle) {
@@ -838,7 +839,8 @@ fn profile_figure(cells: &[ProfileCell], ring: &str, cycle: i64, name: &str, tag
                 .or_default()
                 .push((c.cell, c.x_m * 1e3, c.pressure_pa * 1e-5));
         }
-        let series = by_angle
+        let angles: Vec<_> = by_angle.into_iter().collect();
+        let series = spread(&angles, MAX_PROFILE_ANGLES)
             .into_iter()
             .enumerate()
             .map(|(k, (a, mut pts))| {
@@ -1142,11 +1144,12 @@ pub fn groove_figure(
     }))
 }
 
-/// The most groove pictures in one figure, and the most by-cycle figures per ring: a
-/// simulate run has a few profile angles (`output.profile_crank_angles_deg`) and cycles, a
-/// recording a profile every `node.profile_every_n` samples, which unbounded made a figure
-/// of some 300 unreadable panels and a by-cycle figure for every one of 144 angles.
-pub const MAX_GROOVE_PICTURES: usize = 12;
+/// The most profile angles a figure shows (curves of `flank_pressure`, panels of
+/// `groove_film`), the most cycles of a by-cycle figure and the most by-cycle figures per
+/// ring: a simulate run has a few profile angles (`output.profile_crank_angles_deg`) and
+/// cycles, a recording a profile every `node.profile_every_n` samples, which unbounded made
+/// a figure of 144 unreadable panels and a by-cycle figure for every one of 144 angles.
+pub const MAX_PROFILE_ANGLES: usize = 12;
 
 /// At most `max` of `items`, evenly spread over them by index, the first and the last
 /// included; all of them if there are no more than `max`.
@@ -1164,7 +1167,7 @@ fn spread<T: Clone>(items: &[T], max: usize) -> Vec<T> {
 }
 
 /// The profile angles of `ring` in cycle `cycle` of profiles.csv, in 1e-6 deg, sorted; at
-/// most [`MAX_GROOVE_PICTURES`] of them, spread over the cycle.
+/// most [`MAX_PROFILE_ANGLES`] of them, spread over the cycle.
 fn profile_angles(cells: &[ProfileCell], ring: &str, cycle: i64) -> Vec<i64> {
     let mut angles: Vec<i64> = cells
         .iter()
@@ -1173,7 +1176,7 @@ fn profile_angles(cells: &[ProfileCell], ring: &str, cycle: i64) -> Vec<i64> {
         .collect();
     angles.sort_unstable();
     angles.dedup();
-    spread(&angles, MAX_GROOVE_PICTURES)
+    spread(&angles, MAX_PROFILE_ANGLES)
 }
 
 /// The groove pictures of `ring` at every profile angle of cycle `cycle` (or, if that
@@ -1233,7 +1236,7 @@ pub fn panel_columns(n: usize) -> usize {
 /// For every profile angle found in more than one cycle of profiles.csv: the groove
 /// pictures of `ring` at that angle, one panel per cycle (thesis Fig. 4-36: the lower
 /// top-ring groove at 363 deg over the cycles of a transient). Named
-/// `<prefix>groove_film_cycles_<angle>deg`. At most [`MAX_GROOVE_PICTURES`] angles and
+/// `<prefix>groove_film_cycles_<angle>deg`. At most [`MAX_PROFILE_ANGLES`] angles and
 /// cycles per figure, each spread over those there are (the first and the last kept).
 fn groove_film_by_cycle_figures(
     ts: &TimeSeries,
@@ -1253,11 +1256,11 @@ fn groove_film_by_cycle_figures(
         .filter_map(|(a, mut cycles)| {
             cycles.sort_unstable();
             cycles.dedup();
-            (cycles.len() >= 2).then(|| (a, spread(&cycles, MAX_GROOVE_PICTURES)))
+            (cycles.len() >= 2).then(|| (a, spread(&cycles, MAX_PROFILE_ANGLES)))
         })
         .collect();
     let mut figs = Vec::new();
-    for (a, cycles) in spread(&repeated, MAX_GROOVE_PICTURES) {
+    for (a, cycles) in spread(&repeated, MAX_PROFILE_ANGLES) {
         let angle = a as f64 * 1e-6;
         let labels: Vec<String> = cycles
             .iter()
@@ -1390,8 +1393,8 @@ mod tests {
     #[test]
     fn spread_keeps_the_ends_and_spaces_the_rest_evenly() {
         let v: Vec<i64> = (0..144).map(|k| 5 * k).collect();
-        let s = spread(&v, MAX_GROOVE_PICTURES);
-        assert_eq!(s.len(), MAX_GROOVE_PICTURES);
+        let s = spread(&v, MAX_PROFILE_ANGLES);
+        assert_eq!(s.len(), MAX_PROFILE_ANGLES);
         assert_eq!((s[0], s[11]), (0, 715));
         // 143 / 11 = 13 indices apart, i.e. every 65 deg
         assert!(s.windows(2).all(|w| w[1] - w[0] == 65), "{s:?}");
@@ -1402,7 +1405,7 @@ mod tests {
     }
 
     #[test]
-    fn a_recording_s_many_profiles_give_bounded_groove_figures() {
+    fn a_recording_s_many_profiles_give_bounded_figures() {
         // profiles every 5 deg over 20 cycles, as a recording with node.profile_every_n
         let (cycles, per_cycle) = (20_i64, 144_usize);
         let mut cells = Vec::new();
@@ -1435,13 +1438,17 @@ mod tests {
         let fig = groove_film_figure(&ts, &cells, "top", "ring1_top_", 3)
             .expect("figure")
             .expect("some profiles");
-        assert_eq!(fig.panels.len(), MAX_GROOVE_PICTURES, "{}", fig.title);
+        assert_eq!(fig.panels.len(), MAX_PROFILE_ANGLES, "{}", fig.title);
         let by_cycle =
             groove_film_by_cycle_figures(&ts, &cells, "top", "ring1_top_").expect("figures");
-        assert_eq!(by_cycle.len(), MAX_GROOVE_PICTURES);
+        assert_eq!(by_cycle.len(), MAX_PROFILE_ANGLES);
         assert_eq!(by_cycle[0].name, "ring1_top_groove_film_cycles_0deg");
         for f in &by_cycle {
-            assert_eq!(f.panels.len(), MAX_GROOVE_PICTURES, "{}", f.name);
+            assert_eq!(f.panels.len(), MAX_PROFILE_ANGLES, "{}", f.name);
+        }
+        let pressure = profile_figure(&cells, "top", 3, "ring1_top_flank_pressure", "cycle 3");
+        for p in &pressure.panels {
+            assert_eq!(p.series.len(), MAX_PROFILE_ANGLES, "{}", p.title);
         }
     }
 
