@@ -1220,7 +1220,7 @@ fn groove_film_figure(
         prefix,
         None,
         &format!("{prefix}groove_film"),
-        &format!("{ring} ring in its groove, cycle {use_cycle}"),
+        &format!("{ring} ring in its groove, cycle {use_cycle} (0-based)"),
     )
 }
 
