@@ -19,7 +19,9 @@ use crate::io::output::{
 };
 use crate::run::offline::run_samples;
 use crate::run::simulation::Simulation;
-use crate::run::summary::{cycle_angle_deg, cycle_index, CycleStats, CycleSummary, RunSummary};
+use crate::run::summary::{
+    cycle_angle_deg, cycle_index, groove_oil_excursion_cause, CycleStats, CycleSummary, RunSummary,
+};
 
 /// Options of `ringpack simulate`.
 #[derive(Debug, Clone, Args)]
@@ -286,30 +288,23 @@ fn print_summary(args: &SimulateArgs, s: &RunSummary, sim: &Simulation) {
         );
     }
     for (r, p) in s.rings.iter().zip(&sim.pack.params.rings) {
+        let cause =
+            |fill| groove_oil_excursion_cause(&r.name, fill, p.inner_reservoirs_follow_groove_oil);
         if r.groove_oil_fill_min < 0.0 {
-            let hint = if p.inner_reservoirs_follow_groove_oil {
-                String::new()
-            } else {
-                format!(
-                    " (fixed reservoirs, the thesis' assumption; \
-                     rings.{}.inner_reservoirs_follow_groove_oil: true dries them instead)",
-                    r.name
-                )
-            };
             println!(
-                "  warning: the {} groove's oil went below 0 in the last cycle ({:.1} %): its \
-                 TID/BID reservoirs gave the flanks more oil than the groove held{hint}",
+                "  warning: the {} groove's oil went below 0 in the last cycle ({:.1} %): {}",
                 r.name,
-                r.groove_oil_fill_min * 100.0
+                r.groove_oil_fill_min * 100.0,
+                cause(r.groove_oil_fill_min).unwrap_or_default()
             );
         }
         if r.groove_oil_fill_max > 1.0 {
             println!(
                 "  warning: the {} groove's oil went above its groove-back volume in the last \
-                 cycle ({:.1} %): the model keeps the excess in the groove, whose gas keeps 1 % \
-                 of the volume",
+                 cycle ({:.1} %): {}",
                 r.name,
-                r.groove_oil_fill_max * 100.0
+                r.groove_oil_fill_max * 100.0,
+                cause(r.groove_oil_fill_max).unwrap_or_default()
             );
         }
     }

@@ -21,6 +21,31 @@ pub const NORMAL_PRESSURE_PA: f64 = 101_325.0;
 /// Normal temperature for the blowby volume, K (0 °C).
 pub const NORMAL_TEMPERATURE_K: f64 = 273.15;
 
+/// Why a groove's oil left its groove-back volume, for the warnings of the `simulate`
+/// summary and of the node: `None` while `fill` (a fraction of the volume, see
+/// [`groove_oil_fill`]) is within 0 ..= 1 or not a number. `following` is the ring's
+/// `inner_reservoirs_follow_groove_oil`; with fixed reservoirs the text below 0 names that
+/// option.
+pub fn groove_oil_excursion_cause(ring: &str, fill: f64, following: bool) -> Option<String> {
+    if fill < 0.0 {
+        let hint = if following {
+            String::new()
+        } else {
+            format!(
+                " (fixed reservoirs, the thesis' assumption; \
+                 rings.{ring}.inner_reservoirs_follow_groove_oil: true dries them instead)"
+            )
+        };
+        Some(format!(
+            "its TID/BID reservoirs gave the flanks more oil than the groove held{hint}"
+        ))
+    } else if fill > 1.0 {
+        Some("the model keeps the excess in the groove, whose gas keeps 1 % of the volume".into())
+    } else {
+        None
+    }
+}
+
 /// Density of the blowby gas at 0 °C and 1 atm, kg/m^3:
 /// `101325 / (287.05 * 273.15)` = 1.2923 kg/m^3.
 pub fn normal_gas_density_kg_per_m3() -> f64 {
@@ -389,6 +414,24 @@ impl RunSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn groove_oil_excursion_cause_names_the_option_only_for_fixed_reservoirs_below_0() {
+        for fill in [0.0, 0.5, 1.0, f64::NAN] {
+            assert_eq!(
+                groove_oil_excursion_cause("top", fill, false),
+                None,
+                "{fill}"
+            );
+        }
+        let fixed = groove_oil_excursion_cause("top", -0.1, false).expect("below 0");
+        assert!(fixed.starts_with("its TID/BID reservoirs gave the flanks more oil"));
+        assert!(fixed.contains("rings.top.inner_reservoirs_follow_groove_oil: true"));
+        let following = groove_oil_excursion_cause("top", -0.1, true).expect("below 0");
+        assert!(!following.contains("inner_reservoirs_follow_groove_oil"));
+        let above = groove_oil_excursion_cause("top", 1.2, false).expect("above");
+        assert!(above.starts_with("the model keeps the excess in the groove"));
+    }
 
     #[test]
     fn normal_density_and_conversion() {

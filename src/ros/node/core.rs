@@ -43,6 +43,7 @@ use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::diagnostic_msgs::DiagnosticStatus;
 use crate::ros::msgs::{CylinderPressure, PistonKinematics};
 use crate::run::simulation::{Advance, InputSample, Simulation};
+use crate::run::summary::groove_oil_excursion_cause;
 
 use super::outputs::{self, Outputs};
 use super::settings::NodeSettings;
@@ -684,29 +685,22 @@ impl NodeCore {
             }
             self.groove_oil[i] = now;
             let name = &self.sim.pack.params.ring_names[i];
+            let following = self.sim.pack.params.rings[i].inner_reservoirs_follow_groove_oil;
+            let why = groove_oil_excursion_cause(name, fill, following).unwrap_or_default();
             let pct = fill * 100.0;
             let (level, detail) = match now {
                 GrooveOil::Below => (
                     DiagnosticStatus::WARN,
                     format!(
                         "the {name} groove's oil is below 0 ({pct:.1} % of its groove-back \
-                         volume): its TID/BID reservoirs gave the flanks more oil than the groove \
-                         held{}",
-                        if self.sim.pack.params.rings[i].inner_reservoirs_follow_groove_oil {
-                            String::new()
-                        } else {
-                            format!(
-                                " (fixed reservoirs; rings.{name}.\
-                                 inner_reservoirs_follow_groove_oil: true dries them instead)"
-                            )
-                        }
+                         volume): {why}"
                     ),
                 ),
                 GrooveOil::Above => (
                     DiagnosticStatus::WARN,
                     format!(
                         "the {name} groove's oil is above its groove-back volume ({pct:.1} %): \
-                         the model keeps the excess in the groove"
+                         {why}"
                     ),
                 ),
                 GrooveOil::Within => (
