@@ -11,7 +11,7 @@
 use serde::Serialize;
 
 use super::simulation::{InputSample, Simulation, Totals};
-use crate::physics::system::{groove_oil_fill, Observation};
+use crate::physics::system::{groove_oil_fill, Observation, MIN_GAS_VOLUME_FRACTION};
 
 /// Specific gas constant of air used for the normal-condition blowby volume, J/(kg K)
 /// (dry air, 287.05 J/(kg K), as in ISO 2533).
@@ -40,7 +40,10 @@ pub fn groove_oil_excursion_cause(ring: &str, fill: f64, following: bool) -> Opt
             "its TID/BID reservoirs gave the flanks more oil than the groove held{hint}"
         ))
     } else if fill > 1.0 {
-        Some("the model keeps the excess in the groove, whose gas keeps 1 % of the volume".into())
+        Some(format!(
+            "the model keeps the excess in the groove, whose gas keeps {} % of the volume",
+            MIN_GAS_VOLUME_FRACTION * 100.0
+        ))
     } else {
         None
     }

@@ -38,7 +38,6 @@ use std::f64::consts::PI;
 
 use crate::numerics::params::SolverParams;
 use crate::physics::params::RingPackParams;
-use crate::physics::system::{groove_oil_fill, Observation};
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::diagnostic_msgs::DiagnosticStatus;
 use crate::ros::msgs::{CylinderPressure, PistonKinematics};
@@ -219,8 +218,6 @@ pub struct NodeCore {
     restart_next: bool,
     /// Stamp of the last sample rejected for its time step, to detect a resumption.
     gap_reject: Option<i64>,
-    /// Per ring, the oil mass of a full groove back, kg.
-    groove_full_oil_kg: Vec<f64>,
     /// Per ring, where its groove oil was at the last processed sample.
     groove_oil: Vec<GrooveOil>,
 }
@@ -233,8 +230,7 @@ impl NodeCore {
     /// A node core for the model `params` with `solver` settings.
     pub fn new(params: RingPackParams, solver: &SolverParams, settings: NodeSettings) -> Self {
         let sim = Simulation::new(params, solver);
-        let groove_full_oil_kg = sim.pack.groove_full_oil_kg();
-        let groove_oil = vec![GrooveOil::Within; groove_full_oil_kg.len()];
+        let groove_oil = vec![GrooveOil::Within; sim.pack.rings.len()];
         Self {
             sim,
             settings,
@@ -246,7 +242,6 @@ impl NodeCore {
             origin_nanos: 0,
             restart_next: false,
             gap_reject: None,
-            groove_full_oil_kg,
             groove_oil,
         }
     }
@@ -651,8 +646,10 @@ impl NodeCore {
                 self.counters.processed += 1;
                 let out =
                     outputs::build(&self.sim, &adv.observation, &sample, stamp, with_profiles);
+                let mut groove_oil = Vec::new();
+                self.check_groove_oil(&out.oil_flows.groove_oil_fill, stamp, &mut groove_oil);
                 events.push(Event::Outputs(Box::new(out)));
-                self.check_groove_oil(&adv.observation, stamp, &mut events);
+                events.extend(groove_oil);
             }
             Err(e) => {
                 self.restart_next = true;
@@ -668,13 +665,9 @@ impl NodeCore {
     }
 
     /// Reports a groove's oil leaving 0 .. 100 % of its groove-back volume (WARN) and coming
-    /// back (OK), each once per excursion.
-    fn check_groove_oil(&mut self, obs: &Observation, stamp: Time, events: &mut Vec<Event>) {
-        for i in 0..self.groove_oil.len() {
-            let (Some(r), Some(&full)) = (obs.rings.get(i), self.groove_full_oil_kg.get(i)) else {
-                continue;
-            };
-            let fill = groove_oil_fill(r.groove_oil_kg, full);
+    /// back (OK), each once per excursion; `fills` per ring, as in `OilFlows.groove_oil_fill`.
+    fn check_groove_oil(&mut self, fills: &[f64], stamp: Time, events: &mut Vec<Event>) {
+        for (i, &fill) in fills.iter().enumerate().take(self.groove_oil.len()) {
             if !fill.is_finite() {
                 continue;
             }
