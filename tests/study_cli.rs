@@ -9,6 +9,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use common::{fresh_dir, repo_root, RINGPACK};
+use ringpack::io::read_output::TimeSeries;
 
 fn study(args: &[&str], out: &Path) -> Output {
     Command::new(RINGPACK)
@@ -177,23 +178,8 @@ fn overrides_apply_to_every_case() {
     let dir = out.join("transient-110mbar");
     let csv = std::fs::read_to_string(dir.join("study.csv")).expect("study.csv");
     assert!(csv.lines().nth(1).is_some_and(|l| l.contains(key)), "{csv}");
-    let ts = std::fs::read_to_string(dir.join("filling/timeseries.csv")).expect("timeseries");
-    let header: Vec<&str> = ts.lines().next().unwrap_or_default().split(',').collect();
-    let col = |name: &str| {
-        let k = header
-            .iter()
-            .position(|h| *h == name)
-            .unwrap_or_else(|| panic!("{name} column"));
-        ts.lines()
-            .skip(1)
-            .map(|l| {
-                l.split(',')
-                    .nth(k)
-                    .and_then(|v| v.parse().ok())
-                    .expect("value")
-            })
-            .collect::<Vec<f64>>()
-    };
+    let ts = TimeSeries::read(&dir.join("filling/timeseries.csv")).expect("timeseries");
+    let col = |name: &str| ts.column(name).unwrap_or_else(|e| panic!("{e}"));
     let fill = col("ring1_top_groove_oil_fill");
     let tid = col("ring1_top_reservoir_tid_m");
     let bid = col("ring1_top_reservoir_bid_m");
