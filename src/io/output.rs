@@ -46,7 +46,7 @@ use std::path::{Path, PathBuf};
 
 use crate::physics::layout::Side;
 use crate::physics::ring::RingLoads;
-use crate::physics::system::{groove_oil_fill, Observation, RingPack};
+use crate::physics::system::{Observation, RingPack};
 use crate::run::simulation::{InputSample, Totals};
 use crate::run::summary::RunSummary;
 
@@ -223,8 +223,6 @@ pub struct TimeSeriesWriter {
     out: BufWriter<File>,
     columns: usize,
     line: String,
-    /// Per ring, oil mass filling the whole groove back, kg (density x groove-back volume).
-    groove_full_oil_kg: Vec<f64>,
 }
 
 impl TimeSeriesWriter {
@@ -236,7 +234,6 @@ impl TimeSeriesWriter {
             out: create(path)?,
             columns: header.len(),
             line: String::new(),
-            groove_full_oil_kg: pack.groove_full_oil_kg(),
         };
         w.line = header.join(",");
         w.flush_line()?;
@@ -303,10 +300,7 @@ impl TimeSeriesWriter {
                 .unwrap_or([0.0; 4]);
             acc.iter().for_each(|&v| f(v));
             f(r.groove_oil_kg);
-            f(groove_oil_fill(
-                r.groove_oil_kg,
-                self.groove_full_oil_kg.get(i).copied().unwrap_or(f64::NAN),
-            ));
+            f(r.groove_oil_fill);
             f(r.groove_fill_rate_kg_per_s);
             f(r.flank_gas_kg);
             f(r.flank_oil_kg);
@@ -441,23 +435,13 @@ mod tests {
     use crate::physics::fixtures::hd_diesel_pack;
 
     #[test]
-    fn groove_oil_fill_is_the_fraction_of_the_groove_back_volume() {
+    fn groove_oil_fill_follows_groove_oil_in_the_header() {
         let params = hd_diesel_pack();
         let pack = RingPack::new(params.clone(), 8);
-        let full = pack.groove_full_oil_kg();
-        assert_eq!(full.len(), pack.rings.len());
-        let rho = params.oil.density_kg_per_m3;
-        for (i, g) in pack.rings.iter().enumerate() {
-            assert!(full[i] > 0.0);
-            // the initial oil is `initial_groove_oil_fill` of the groove back
-            let fill = groove_oil_fill(rho * g.initial_oil_volume_m3, full[i]);
-            let want = params.rings[i].initial_groove_oil_fill;
-            assert!((fill - want).abs() < 1e-12, "ring {i}: {fill} vs {want}");
-        }
-        assert!(groove_oil_fill(1.0, 0.0).is_nan());
         let h = timeseries_header(&pack);
         let name = &params.ring_names[0];
         let at = |c: &str| h.iter().position(|x| *x == format!("ring1_{name}_{c}"));
+        assert!(at("groove_oil_kg").is_some());
         assert_eq!(at("groove_oil_fill"), at("groove_oil_kg").map(|k| k + 1));
     }
 

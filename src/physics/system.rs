@@ -98,10 +98,9 @@ fn smooth_positive_part(x: f64, band: f64) -> (f64, f64) {
     }
 }
 
-/// The groove oil `groove_oil_kg` as a fraction of `full_kg` (see
-/// [`RingPack::groove_full_oil_kg`]; the `groove_oil_fill` output); NaN if `full_kg` is not
-/// positive.
-pub fn groove_oil_fill(groove_oil_kg: f64, full_kg: f64) -> f64 {
+/// The groove oil `groove_oil_kg` as a fraction of `full_kg`, the oil that fills the whole
+/// groove back ([`RingObservation::groove_oil_fill`]); NaN if `full_kg` is not positive.
+fn groove_oil_fill(groove_oil_kg: f64, full_kg: f64) -> f64 {
     if full_kg > 0.0 {
         groove_oil_kg / full_kg
     } else {
@@ -187,6 +186,10 @@ pub struct RingObservation {
     pub reservoir_oil_flow_kg_per_s: [f64; 4],
     /// Oil in the groove back, kg.
     pub groove_oil_kg: f64,
+    /// Oil in the groove back as a fraction of the groove-back volume (the volume
+    /// `initial_groove_oil_fill` is a fraction of); below 0 for a negative inventory, above
+    /// 1 for an overfilled groove, NaN if the volume is not positive.
+    pub groove_oil_fill: f64,
     /// Rate of change of the groove oil, kg/s.
     pub groove_fill_rate_kg_per_s: f64,
     /// Gas through the ring gap from the land above to the land below, kg/s.
@@ -350,16 +353,6 @@ impl RingPack {
             Region::Crankcase => self.params.crankcase_temperature_k,
             Region::Unknown(k) => self.region_temperature_k[k],
         }
-    }
-
-    /// Per ring, the oil mass that fills its whole groove back, kg: oil density times the
-    /// groove-back volume (the volume `initial_groove_oil_fill` is a fraction of).
-    pub fn groove_full_oil_kg(&self) -> Vec<f64> {
-        let rho = self.params.oil.density_kg_per_m3;
-        self.rings
-            .iter()
-            .map(|g| rho * g.groove_back_volume_m3)
-            .collect()
     }
 
     /// Gas volume of groove `ring` holding `oil_m3` of oil, m^3, and its derivative: the
@@ -1054,7 +1047,8 @@ impl<'a> StepSystem<'a> {
                     bid,
                     -rho * circ * lo.faces[nl].oil,
                 ],
-                groove_oil_kg: rho * y[l.groove_oil(i)],
+                groove_oil_kg: rho * oil,
+                groove_oil_fill: groove_oil_fill(rho * oil, rho * g.groove_back_volume_m3),
                 groove_fill_rate_kg_per_s: -(tid + bid),
                 gap_flow_kg_per_s: sc.gap.map_or(0.0, |f| f.mass_flow_kg_per_s),
                 upper_flank_in_kg_per_s: -circ * up.faces[nu].gas,
@@ -1205,6 +1199,31 @@ mod tests {
             let (g, _) = pack.groove_gas_volume(0, oil);
             assert!(g <= v && g >= MIN_GAS_VOLUME_FRACTION * v, "{oil}: {g}");
         }
+    }
+
+    #[test]
+    fn groove_oil_fill_is_the_fraction_of_the_groove_back_volume() {
+        let params = hd_diesel_pack();
+        let pack = RingPack::new(params.clone(), 6);
+        let l = &pack.layout;
+        let mut y = pack.initial_state(&bc());
+        let mut sys = StepSystem::new(&pack, &y, 1e-5, bc());
+        // the initial oil is `initial_groove_oil_fill` of the groove back
+        for (r, p) in sys.observe(&y).rings.iter().zip(&params.rings) {
+            let want = p.initial_groove_oil_fill;
+            assert!(
+                (r.groove_oil_fill - want).abs() < 1e-12,
+                "{} vs {want}",
+                r.groove_oil_fill
+            );
+        }
+        // a negative inventory and an overfilled groove are not clamped
+        for fill in [-0.25, 0.0, 1.0, 1.5] {
+            y[l.groove_oil(1)] = fill * pack.rings[1].groove_back_volume_m3;
+            let got = sys.observe(&y).rings[1].groove_oil_fill;
+            assert!((got - fill).abs() < 1e-12, "{got} vs {fill}");
+        }
+        assert!(groove_oil_fill(1.0, 0.0).is_nan());
     }
 
     #[test]

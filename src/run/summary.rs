@@ -11,7 +11,7 @@
 use serde::Serialize;
 
 use super::simulation::{InputSample, Simulation, Totals};
-use crate::physics::system::{groove_oil_fill, Observation, MIN_GAS_VOLUME_FRACTION};
+use crate::physics::system::{Observation, MIN_GAS_VOLUME_FRACTION};
 
 /// Specific gas constant of air used for the normal-condition blowby volume, J/(kg K)
 /// (dry air, 287.05 J/(kg K), as in ISO 2533).
@@ -23,7 +23,8 @@ pub const NORMAL_TEMPERATURE_K: f64 = 273.15;
 
 /// Why a groove's oil left its groove-back volume, for the warnings of the `simulate`
 /// summary and of the node: `None` while `fill` (a fraction of the volume, see
-/// [`groove_oil_fill`]) is within 0 ..= 1 or not a number. `following` is the ring's
+/// [`RingObservation::groove_oil_fill`](crate::physics::system::RingObservation::groove_oil_fill))
+/// is within 0 ..= 1 or not a number. `following` is the ring's
 /// `inner_reservoirs_follow_groove_oil`; with fixed reservoirs the text below 0 names that
 /// option.
 pub fn groove_oil_excursion_cause(ring: &str, fill: f64, following: bool) -> Option<String> {
@@ -126,8 +127,6 @@ pub struct CycleStats {
     samples: u64,
     rings: Vec<RingRanges>,
     regions: Vec<Range>,
-    /// Per ring, the oil mass that fills its groove back, kg.
-    groove_full_oil_kg: Vec<f64>,
 }
 
 /// Oil that entered the flank clearances at each reservoir of a ring, kg.
@@ -242,7 +241,6 @@ impl CycleStats {
             rings: vec![ring_range; layout.n_rings],
             regions: vec![Range::new(); region_names.len()],
             region_names,
-            groove_full_oil_kg: sim.pack.groove_full_oil_kg(),
         };
         stats.add(sample, obs);
         stats
@@ -254,13 +252,12 @@ impl CycleStats {
         self.samples += 1;
         self.end_time_s = sample.time_s;
         let rings = self.rings.iter_mut().zip(&obs.rings);
-        for ((acc, r), &full) in rings.zip(&self.groove_full_oil_kg) {
+        for (acc, r) in rings {
             acc.lift.add(r.lift_m, at);
             acc.twist.add(r.twist_rad, at);
             acc.upper_mid.add(r.mid_clearance_m[0], at);
             acc.lower_mid.add(r.mid_clearance_m[1], at);
-            acc.groove_fill
-                .add(groove_oil_fill(r.groove_oil_kg, full), at);
+            acc.groove_fill.add(r.groove_oil_fill, at);
         }
         let pressures = std::iter::once(sample.cylinder_pressure_pa)
             .chain(obs.region_pressure_pa.iter().copied());

@@ -22,7 +22,7 @@
 //!   `rho_n = 101325 Pa / (R * 273.15 K)`, `R` the configured gas constant.
 
 use crate::physics::layout::Side;
-use crate::physics::system::{groove_oil_fill, Observation};
+use crate::physics::system::Observation;
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::std_msgs::Header;
 use crate::ros::msgs::{
@@ -225,12 +225,7 @@ pub fn build(
         tid_reservoir_height: height(1),
         bid_reservoir_height: height(2),
         bod_reservoir_height: height(3),
-        groove_oil_fill: obs
-            .rings
-            .iter()
-            .zip(pack.groove_full_oil_kg())
-            .map(|(r, full)| groove_oil_fill(r.groove_oil_kg, full))
-            .collect(),
+        groove_oil_fill: obs.rings.iter().map(|r| r.groove_oil_fill).collect(),
     };
 
     let friction: f64 = obs.rings.iter().map(|r| r.loads.force_friction).sum();
