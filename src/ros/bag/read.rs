@@ -164,6 +164,15 @@ fn mid_of(p: &FlankProfile) -> Option<f64> {
     }
 }
 
+/// The value `values[k]` that `names[k] == name` labels, if both are there (a message's
+/// per-region, per-path or per-ring array).
+fn named(names: &[String], values: &[f64], name: &str) -> Option<f64> {
+    names
+        .iter()
+        .position(|x| x == name)
+        .and_then(|k| values.get(k).copied())
+}
+
 /// One profile sample of one flank: (lift, twist, mid clearance).
 type MidSample = (f64, f64, f64);
 
@@ -267,12 +276,7 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
         (0..n)
             .map(|i| {
                 land(i)
-                    .and_then(|l| {
-                        l.region_names
-                            .iter()
-                            .position(|r| r == "cylinder")
-                            .and_then(|k| l.pressure.get(k).copied())
-                    })
+                    .and_then(|l| named(&l.region_names, &l.pressure, "cylinder"))
                     .unwrap_or(nan)
             })
             .collect(),
@@ -350,7 +354,7 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
             (0..n).map(|i| ring(i).map_or(nan, f)).collect()
         };
         type Field = (&'static str, fn(&crate::ros::msgs::RingState) -> f64);
-        let fields: [Field; 30] = [
+        let fields: [Field; 32] = [
             ("lift_m", |r| r.lift),
             ("twist_rad", |r| r.twist),
             ("lift_rate_m_per_s", |r| r.lift_rate),
@@ -381,12 +385,12 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
             ("clearance_bod_m", |r| r.clearance_bod),
             ("oil_film_tod_m", |r| r.oil_film_tod),
             ("oil_film_tid_m", |r| r.oil_film_tid),
+            ("oil_film_bid_m", |r| r.oil_film_bid),
+            ("oil_film_bod_m", |r| r.oil_film_bod),
         ];
         for (c, f) in fields {
             cols.push((format!("{prefix}{c}"), get(f)));
         }
-        cols.push((format!("{prefix}oil_film_bid_m"), get(|r| r.oil_film_bid)));
-        cols.push((format!("{prefix}oil_film_bod_m"), get(|r| r.oil_film_bod)));
         let lift = get(|r| r.lift);
         let twist = get(|r| r.twist);
         cols.push((
@@ -410,12 +414,7 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
                 (0..n)
                     .map(|i| {
                         gas(i)
-                            .and_then(|g| {
-                                g.path_names
-                                    .iter()
-                                    .position(|p| *p == path_name)
-                                    .and_then(|k| g.mass_flow.get(k).copied())
-                            })
+                            .and_then(|g| named(&g.path_names, &g.mass_flow, &path_name))
                             .unwrap_or(nan)
                     })
                     .collect(),
@@ -425,12 +424,7 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
             (0..n)
                 .map(|i| {
                     oil(i)
-                        .and_then(|o| {
-                            o.ring_names
-                                .iter()
-                                .position(|r| r == name)
-                                .and_then(|k| f(o).get(k).copied())
-                        })
+                        .and_then(|o| named(&o.ring_names, f(o), name))
                         .unwrap_or(nan)
                 })
                 .collect()
@@ -476,12 +470,7 @@ fn build(path: &Path, d: &Decoded) -> Result<SimulateOutput, RecordingError> {
             (0..n)
                 .map(|i| {
                     land(i)
-                        .and_then(|l| {
-                            l.region_names
-                                .iter()
-                                .position(|x| x == r)
-                                .and_then(|k| f(l).get(k).copied())
-                        })
+                        .and_then(|l| named(&l.region_names, f(l), r))
                         .unwrap_or(nan)
                 })
                 .collect()
