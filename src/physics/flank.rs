@@ -76,6 +76,18 @@ pub fn smooth_floor(h: f64, h_min: f64) -> (f64, f64) {
     }
 }
 
+/// The floored clearance ([`smooth_floor`] of [`FlankGeometry::clearances`]) of every cell
+/// of `geom` in order, m: the clearance the flow model uses.
+pub fn floored_clearances(
+    geom: &FlankGeometry,
+    lift_m: f64,
+    twist_rad: f64,
+    h_min_m: f64,
+) -> impl Iterator<Item = f64> + '_ {
+    geom.clearances(lift_m, twist_rad)
+        .map(move |raw| smooth_floor(raw, h_min_m).0)
+}
+
 /// Fluxes through one face and their partials with respect to the face's left and right
 /// pressure and oil fraction and to the floored clearances of the adjacent real cells.
 /// At an end face (face 0 and face N of a flank) the ghost side's oil-fraction slot
@@ -450,8 +462,8 @@ pub fn flank_storage_into(
     );
     let (ys, _) = cells.as_chunks::<2>();
     let (ss, _) = out.as_chunks_mut::<2>();
-    for ((raw, [p, phi]), s) in geom.clearances(lift_m, twist_rad).zip(ys).zip(ss) {
-        let h = smooth_floor(raw, h_min_m).0;
+    let h = floored_clearances(geom, lift_m, twist_rad, h_min_m);
+    for ((h, [p, phi]), s) in h.zip(ys).zip(ss) {
         let (oil, gas) = cell_storage(geom.dx_m, h, *p, *phi, rt_j_per_kg);
         *s = [gas, oil];
     }
@@ -735,11 +747,8 @@ impl FlankProblem {
         let dx = g.dx_m;
         let rt = self.fluids.rt_j_per_kg;
         let p_ref = self.boundary.p_id.max(self.boundary.p_od);
-        let h_ref = (0..g.cells())
-            .map(|j| {
-                let raw = g.clearance(j, self.pose.lift_m, self.pose.twist_rad);
-                smooth_floor(raw, self.min_clearance_m).0
-            })
+        let pose = &self.pose;
+        let h_ref = floored_clearances(g, pose.lift_m, pose.twist_rad, self.min_clearance_m)
             .fold(0.0, f64::max);
         let h3 = h_ref * h_ref * h_ref;
         let oil_flux = h3 * p_ref / (12.0 * self.fluids.oil_viscosity_pa_s * dx);

@@ -14,8 +14,8 @@
 
 use super::assembly::{all_finite, Sink};
 use super::flank::{
-    cell_storage, flank_storage_into, gas_conductance, slot, smooth_floor, CellRows, FlankBoundary,
-    FlankColumns, FlankEval, FlankFluids, PHI_SLACK,
+    cell_storage, flank_storage_into, floored_clearances, gas_conductance, slot, smooth_floor,
+    CellRows, FlankBoundary, FlankColumns, FlankEval, FlankFluids, PHI_SLACK,
 };
 use super::geometry::{land_volume_m3, RingGeometry};
 use super::layout::{Layout, Region, Side};
@@ -410,13 +410,11 @@ impl RingPack {
                 let (r_id, r_od, _) = self.reservoir_pair(i, side, g.initial_oil_volume_m3);
                 let p_od = self.region_pressure(&y, l.region_outside(i, side), bc);
                 let n = f.cells();
-                for j in 0..n {
+                let hmin = self.params.contact.min_clearance_m;
+                let h = floored_clearances(f, lift, g.static_twist_rad, hmin);
+                for (j, h) in h.enumerate() {
                     let s = (j as f64 + 0.5) / n as f64;
                     let film = r_id + (r_od - r_id) * s;
-                    let (h, _) = smooth_floor(
-                        f.clearance(j, lift, g.static_twist_rad),
-                        self.params.contact.min_clearance_m,
-                    );
                     y[l.cell_pressure(i, side, j)] = pc + (p_od - pc) * s;
                     y[l.cell_oil_fraction(i, side, j)] = (film / h).min(1.0 - 1e-6);
                 }
@@ -441,8 +439,7 @@ impl RingPack {
             oil_film_m: Vec::with_capacity(n),
             pressure_pa: Vec::with_capacity(n),
         };
-        for j in 0..n {
-            let h = smooth_floor(f.clearance(j, z, a), hmin).0;
+        for (j, h) in floored_clearances(f, z, a, hmin).enumerate() {
             let phi = y[l.cell_oil_fraction(ring, side, j)].clamp(0.0, 1.0);
             out.clearance_m.push(h);
             out.oil_fraction.push(phi);

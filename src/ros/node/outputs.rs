@@ -277,7 +277,7 @@ pub fn flank_profiles(sim: &Simulation) -> Vec<FlankProfile> {
         for side in Side::BOTH {
             let f = g.flank(side);
             let n = f.cells();
-            let clearance: Vec<f64> = (0..n).map(|j| f.clearance(j, z, a)).collect();
+            let clearance: Vec<f64> = f.clearances(z, a).collect();
             let oil_fraction: Vec<f64> =
                 (0..n).map(|j| y[l.cell_oil_fraction(i, side, j)]).collect();
             out.push(FlankProfile {
