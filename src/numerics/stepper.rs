@@ -277,8 +277,6 @@ pub struct StepWeights {
     /// Weight of the rate at the start of the step, s (non-zero only in TR-BDF2's
     /// trapezoidal stage).
     pub start_flux_weight: f64,
-    /// Step length, s.
-    pub dt: f64,
 }
 
 impl StepWeights {
@@ -289,7 +287,6 @@ impl StepWeights {
             c2: 0.0,
             flux_weight: dt,
             start_flux_weight: 0.0,
-            dt,
         }
     }
 
@@ -300,7 +297,6 @@ impl StepWeights {
             c2: 0.0,
             flux_weight: 0.5 * dt,
             start_flux_weight: 0.5 * dt,
-            dt,
         }
     }
 
@@ -313,7 +309,6 @@ impl StepWeights {
             c2: w * w / d,
             flux_weight: (1.0 + w) / d * dt,
             start_flux_weight: 0.0,
-            dt,
         }
     }
 
@@ -998,7 +993,6 @@ impl Stepper {
             c2: 0.0,
             flux_weight: w,
             start_flux_weight: if s == 2 { h * tab.a[1][0] } else { 0.0 },
-            dt: h,
         };
         // error estimate: the embedded result's difference, in storage units, through
         // the Newton matrix
@@ -1056,7 +1050,6 @@ impl Stepper {
                 c2: 0.0,
                 flux_weight: h * tab.a[s - 1][i],
                 start_flux_weight: if i == 1 { h * tab.a[s - 1][0] } else { 0.0 },
-                dt: (tab.c[i] - tab.c[i - 1]) * h,
             };
             sys.begin_step(&self.rk_hist[i], w, &input_at(t_i));
             on_step(sys, t_i, &weights, &self.rk_y[i]);
