@@ -237,7 +237,7 @@ fn duplicate_stamp() {
 fn stamp_backwards_restarts_the_cycle_bookkeeping() {
     let mut rig = Rig::new();
     then_valid(&mut rig, 0, 6);
-    let cycle_before = rig.core.sim.cycle_totals.blowby_kg;
+    let cycle_before = rig.core.sim.cycle_totals().blowby_kg;
     assert!(cycle_before != 0.0);
     // Sample 2 again after 5: backwards.
     let (p, m) = rig.msgs(2);
@@ -250,7 +250,7 @@ fn stamp_backwards_restarts_the_cycle_bookkeeping() {
     );
     // Processed as the new start: one output, cycle totals restarted.
     assert_eq!(outputs(&ev), vec![p.header.stamp]);
-    assert_eq!(rig.core.sim.cycle_totals.blowby_kg, 0.0);
+    assert_eq!(rig.core.sim.cycle_totals().blowby_kg, 0.0);
     assert_eq!(rig.core.counters.restarts, 1);
     then_valid(&mut rig, 3, 3);
     assert!(rig.core.sim.state.iter().all(|v| v.is_finite()));

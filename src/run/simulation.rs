@@ -196,8 +196,6 @@ pub struct Simulation {
     pub state: Vec<f64>,
     /// Totals since the start of the run.
     pub totals: Totals,
-    /// Totals since the start of the current cycle.
-    pub cycle_totals: Totals,
     /// The run totals one step before the last (the second history point of BDF2).
     totals_older: Totals,
     /// The run totals when the current cycle started.
@@ -248,7 +246,6 @@ impl Simulation {
             stepper,
             state: Vec::new(),
             totals: Totals::new(n),
-            cycle_totals: Totals::new(n),
             totals_older: Totals::new(n),
             cycle_start: Totals::new(n),
             cycle_index: 0,
@@ -258,6 +255,11 @@ impl Simulation {
             last_observation: None,
             solver: solver.clone(),
         }
+    }
+
+    /// Totals since the start of the current cycle (the cycle of the last sample).
+    pub fn cycle_totals(&self) -> Totals {
+        self.totals.since(&self.cycle_start)
     }
 
     /// The last sample taken.
@@ -290,7 +292,6 @@ impl Simulation {
         if !w.is_finite() || w <= 0.0 {
             return Err(SimError::BadSpeed(w));
         }
-        self.cycle_totals = Totals::new(self.pack.layout.n_rings);
         self.cycle_start = self.totals.clone();
         self.cycle_index = Self::cycle_of(sample.crank_angle_rad);
         self.last = Some(sample);
@@ -340,7 +341,6 @@ impl Simulation {
             self.totals.clone(),
             self.totals_older.clone(),
             self.cycle_start.clone(),
-            self.cycle_totals.clone(),
             self.cycle_index,
         );
         // the interval belongs to the cycle of its midpoint: an interval that ends on a
@@ -379,14 +379,12 @@ impl Simulation {
                 self.totals,
                 self.totals_older,
                 self.cycle_start,
-                self.cycle_totals,
                 self.cycle_index,
             ) = saved;
             // the stepper's history went on past the restored state
             self.stepper.reset();
             return Err(e.into());
         }
-        self.cycle_totals = self.totals.since(&self.cycle_start);
         self.state = state;
         self.last = Some(sample);
         let observation = match last_obs {

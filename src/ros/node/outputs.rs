@@ -174,16 +174,17 @@ pub fn build(
             mass_flow.push(v);
         }
     }
+    let cycle_totals = sim.cycle_totals();
     let gas_flows = GasFlows {
         header: header.clone(),
         crank_angle: angle,
         path_names,
         mass_flow,
         blowby_mass_flow: obs.blowby_kg_per_s,
-        blowby_cycle_total: sim.cycle_totals.blowby_kg,
+        blowby_cycle_total: cycle_totals.blowby_kg,
         blowby_l_per_min: normal_l_per_min(obs.blowby_kg_per_s, params.gas.gas_constant_j_per_kg_k),
         reverse_flow_mass_flow: (-obs.cylinder_outflow_kg_per_s).max(0.0),
-        reverse_flow_cycle_total: sim.cycle_totals.reverse_flow_kg,
+        reverse_flow_cycle_total: cycle_totals.reverse_flow_kg,
     };
 
     let col = |k: usize| -> Vec<f64> {
@@ -194,12 +195,7 @@ pub fn build(
     };
     let acc = |k: usize| -> Vec<f64> {
         (0..obs.rings.len())
-            .map(|i| {
-                sim.cycle_totals
-                    .reservoir_oil_kg
-                    .get(i)
-                    .map_or(0.0, |a| a[k])
-            })
+            .map(|i| cycle_totals.reservoir_oil_kg.get(i).map_or(0.0, |a| a[k]))
             .collect()
     };
     let height = |k: usize| -> Vec<f64> { obs.rings.iter().map(|r| r.reservoir_m[k]).collect() };
