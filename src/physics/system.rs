@@ -45,6 +45,10 @@ pub struct Scales {
     /// Newton's scaling), dimensionless: their local error may be this many times the
     /// tolerance (`solver.flank_pressure_error_factor`).
     pub flank_pressure_error_factor: f64,
+    /// Share of a flank gas row's pressure sensitivity in its residual scale,
+    /// dimensionless ([`RingPack::scales_into`]; [`gas_row_sensitivity_share`] of Newton's
+    /// tolerance, [`GAS_ROW_SENSITIVITY_SHARE`] by default).
+    pub gas_row_sensitivity_share: f64,
 }
 
 impl Default for Scales {
@@ -53,6 +57,7 @@ impl Default for Scales {
             pressure_pa: 1e5,
             clearance_m: 1e-6,
             flank_pressure_error_factor: 1.0,
+            gas_row_sensitivity_share: GAS_ROW_SENSITIVITY_SHARE,
         }
     }
 }
@@ -60,14 +65,31 @@ impl Default for Scales {
 /// Smallest pressure an iterate may take, Pa (projection inside Newton).
 pub const MIN_PRESSURE_PA: f64 = 1e-3;
 
-/// Share of a flank gas row's pressure sensitivity in its residual scale (see
-/// [`RingPack::scales_into`]). With Newton's tolerance of 1e-10 the residual test then
-/// asks for 1e-14 of what a change of one pressure scale does to the row: some 50
-/// roundings of the pressure, above the floor of a few roundings that a Newton step
+/// Share of a flank gas row's pressure sensitivity in its residual scale at Newton's
+/// tolerance of [`GAS_ROW_SHARE_TOLERANCE`] (see [`RingPack::scales_into`]). The residual
+/// test then asks for 1e-14 of what a change of one pressure scale does to the row: some
+/// 50 roundings of the pressure, above the floor of a few roundings that a Newton step
 /// can reach, and tight enough for the mass balances (the whole sensitivity, a share of
 /// 1, left the BDF2 gas balance at 7e-6 a cycle; 1e-3 at 1.2e-9, over the 1e-9 of
 /// `tests/conservation.rs`).
 pub const GAS_ROW_SENSITIVITY_SHARE: f64 = 1e-4;
+
+/// Newton's tolerance [`GAS_ROW_SENSITIVITY_SHARE`] is set for (the example files').
+pub const GAS_ROW_SHARE_TOLERANCE: f64 = 1e-10;
+
+/// The gas rows' sensitivity share for Newton's tolerance `newton_tolerance`: the one that
+/// keeps what the residual test asks of a gas row at 1e-14 of its sensitivity, whatever the
+/// tolerance ([`GAS_ROW_SENSITIVITY_SHARE`] at [`GAS_ROW_SHARE_TOLERANCE`], ten times it
+/// at a tenth of the tolerance, at most 1: the whole sensitivity). A tighter tolerance
+/// with a fixed share would ask a wide-open flank's rows for less than the few roundings
+/// a Newton step can reach.
+pub fn gas_row_sensitivity_share(newton_tolerance: f64) -> f64 {
+    if newton_tolerance > 0.0 && newton_tolerance.is_finite() {
+        (GAS_ROW_SENSITIVITY_SHARE * (GAS_ROW_SHARE_TOLERANCE / newton_tolerance)).min(1.0)
+    } else {
+        GAS_ROW_SENSITIVITY_SHARE
+    }
+}
 
 /// Floor of the groove gas volume as a fraction of the groove-back volume (closure: an
 /// overfilled groove keeps a sliver of gas so its pressure stays defined).
@@ -493,7 +515,7 @@ impl RingPack {
     /// for pressures above `p_0` (the residual's round-off grows with the pressure).
     ///
     /// A flank cell's gas row scale is the larger of its storage scale and
-    /// [`GAS_ROW_SENSITIVITY_SHARE`] of its sensitivity to the pressures it couples to
+    /// [`Scales::gas_row_sensitivity_share`] of its sensitivity to the pressures it couples to
     /// (`dt d(flux)/dp` of its two faces, with the larger of the two cells' gas
     /// conductance and pressure, times the pressure scale); a region's the larger of its
     /// storage scale and that share of the flank end faces that open to it. A wide-open
@@ -505,6 +527,7 @@ impl RingPack {
         let l = &self.layout;
         let p0 = self.scales.pressure_pa;
         let h0 = self.scales.clearance_m;
+        let share = self.scales.gas_row_sensitivity_share;
         let hmin = self.params.contact.min_clearance_m;
         for k in 0..l.n_regions() {
             unknown[l.region(k)] = p0;
@@ -549,7 +572,7 @@ impl RingPack {
                 };
                 let raise = |residual: &mut [f64], region: Region, sensitivity: f64| {
                     if let Some(row) = self.region_col(region) {
-                        let s = GAS_ROW_SENSITIVITY_SHARE * self.circumference_m * sensitivity;
+                        let s = share * self.circumference_m * sensitivity;
                         residual[row] = residual[row].max(s);
                     }
                 };
@@ -567,7 +590,7 @@ impl RingPack {
                     unknown[pc] = ps;
                     unknown[l.cell_oil_fraction(i, side, j)] = 1.0;
                     residual[l.cell_oil_fraction(i, side, j)] = f.dx_m * h0;
-                    let sensitivity = GAS_ROW_SENSITIVITY_SHARE * (left + right);
+                    let sensitivity = share * (left + right);
                     residual[pc] = (f.dx_m * h0 * ps / rt).max(sensitivity);
                     match next {
                         Some(c) => here = c,
@@ -1324,6 +1347,25 @@ mod tests {
     }
 
     #[test]
+    fn gas_row_share_keeps_what_the_residual_test_asks_whatever_the_tolerance() {
+        // the example files' tolerance gives the constant itself, to the bit
+        assert_eq!(
+            gas_row_sensitivity_share(GAS_ROW_SHARE_TOLERANCE),
+            GAS_ROW_SENSITIVITY_SHARE
+        );
+        let asked = GAS_ROW_SHARE_TOLERANCE * GAS_ROW_SENSITIVITY_SHARE;
+        for tol in [1e-6, 1e-8, 1e-11, 1e-12, 1e-13] {
+            let share = gas_row_sensitivity_share(tol);
+            assert!((tol * share / asked - 1.0).abs() < 1e-12, "{tol}: {share}");
+        }
+        // never more than the whole sensitivity; an unusable tolerance keeps the default
+        assert_eq!(gas_row_sensitivity_share(1e-20), 1.0);
+        for bad in [0.0, -1e-10, f64::NAN, f64::INFINITY] {
+            assert_eq!(gas_row_sensitivity_share(bad), GAS_ROW_SENSITIVITY_SHARE);
+        }
+    }
+
+    #[test]
     fn gas_row_scales_cover_their_pressure_sensitivity() {
         // free rings: both flanks open wide, where a row's pressure partials (times the
         // pressures' scales) are far above its storage scale
@@ -1362,7 +1404,7 @@ mod tests {
                 .fold(0.0, f64::max);
             // the scale holds the share of the largest partial (to within a factor 2: the
             // bound is one face's, the partial by the row's own pressure sums two)
-            let covered = s[row] / (GAS_ROW_SENSITIVITY_SHARE * sensitivity);
+            let covered = s[row] / (pack.scales.gas_row_sensitivity_share * sensitivity);
             assert!(
                 covered > 0.5,
                 "{}: scale {:.3e}, largest partial x scale {sensitivity:.3e}",

@@ -13,7 +13,9 @@ use crate::numerics::stepper::{
     Scheme, StepControl, StepError, StepWeights, Stepper, ESDIRK3, ESDIRK4,
 };
 use crate::physics::params::RingPackParams;
-use crate::physics::system::{Boundary, Observation, RingPack, StepSystem};
+use crate::physics::system::{
+    gas_row_sensitivity_share, Boundary, Observation, RingPack, StepSystem,
+};
 
 /// One input sample: what the engine-cycle topics carry.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -218,6 +220,7 @@ impl Simulation {
     pub fn new(params: RingPackParams, solver: &SolverParams) -> Self {
         let mut pack = RingPack::new(params, solver.cells_per_flank);
         pack.scales.flank_pressure_error_factor = solver.flank_pressure_error_factor;
+        pack.scales.gas_row_sensitivity_share = gas_row_sensitivity_share(solver.newton_tolerance);
         let n = pack.layout.n_rings;
         let newton = Newton::new(NewtonSettings {
             tolerance: solver.newton_tolerance,
