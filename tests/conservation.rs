@@ -107,8 +107,26 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_following_inner_reservoir
     });
 }
 
-/// Run the balances with the configuration as changed by `tweak`.
-fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) {
+/// The same balances with Newton's tolerance a hundred times tighter than the example
+/// file's: the flank gas rows' residual scales follow the tolerance
+/// (`physics::system::gas_row_sensitivity_share`), so Newton still gets there and seldom
+/// fails (with the scales of the default tolerance it failed on 759 steps of the warm-up
+/// and the cycle, 16 since).
+#[test]
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle_at_a_tight_newton_tolerance() {
+    let failures = conserves_over_a_cycle(|c| {
+        assert_eq!(
+            c.solver.newton_tolerance, 1e-10,
+            "the example file's setting"
+        );
+        c.solver.newton_tolerance = 1e-12;
+    });
+    assert!(failures < 100, "{failures} Newton failures");
+}
+
+/// Run the balances with the configuration as changed by `tweak`; the number of steps
+/// Newton failed on (halved).
+fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) -> u64 {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = CELLS;
@@ -189,4 +207,5 @@ fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) {
         sim_oil < TOLERANCE,
         "oil balance since start off by {sim_oil:e}"
     );
+    sim.stepper.stats.rejected
 }
