@@ -11,7 +11,7 @@
 //!   the mass flux `G = (1-phi_up)^3 h_f^3 (p_L^2 - p_R^2) / (24 mu_gas R T d)`.
 //!
 //! `phi_up` is the oil fraction of the upstream cell (the one with the higher pressure;
-//! smoothed over a few pascals of pressure difference, see [`UPWIND_BAND_PA`]),
+//! smoothed over a fraction of a pascal of pressure difference, see [`UPWIND_BAND_PA`]),
 //! `h_f` the mean clearance of the two cells and `d` the distance between the two
 //! pressure points. Squeeze is carried by the time derivative of `h`.
 //!
@@ -143,8 +143,17 @@ pub struct FlankFluids {
 /// cells' pressures cross. Each cell's outflow is proportional to its own conductance, so
 /// an empty cell (no oil, or no gas) cannot lose what it does not have: the oil fraction
 /// stays in [0, 1]. With equal conductances the flux is exactly `K dp`. The price is a
-/// flux of at most `|K_L - K_R| d / 4` at zero pressure difference.
-pub const UPWIND_BAND_PA: f64 = 2.0;
+/// flux of at most `|K_L - K_R| d / 4` at zero pressure difference: an artificial
+/// diffusion of oil from a fuller cell to an emptier one wherever the pressures balance.
+///
+/// That diffusion is not harmless: with 2 Pa (the value until 2026-12-18) the HD
+/// baseline's second cycle gave the top ring 0.63 / 0.20 mg of oil out of its lower flank
+/// at BID / BOD, against 3.46 / 0.92 mg in the sharp limit, and a top-ring twist range of
+/// 15.6 against 10.9 mrad. From 0.25 Pa down to 0.0625 Pa those figures agree within
+/// 3 % (and 6 % of the twist range), blowby, lifts and land pressures within 0.15 %; the
+/// SI examples do not move at all (`docs/model.md`, "Numerical sensitivity"). Newton
+/// converges as well with 0.25 Pa.
+pub const UPWIND_BAND_PA: f64 = 0.25;
 
 /// The smooth positive part `s(x)` of [`UPWIND_BAND_PA`] and its derivative.
 fn smooth_positive(x: f64) -> (f64, f64) {
