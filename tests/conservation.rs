@@ -111,7 +111,7 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_following_inner_reservoir
 /// file's: the flank gas rows' residual scales follow the tolerance
 /// (`physics::system::gas_row_sensitivity_share`), so Newton still gets there and seldom
 /// fails (with the scales of the default tolerance it failed on 759 steps of the warm-up
-/// and the cycle, 16 since).
+/// and the cycle; 16 to 34 with these).
 #[test]
 fn hd_baseline_conserves_gas_and_oil_over_a_cycle_at_a_tight_newton_tolerance() {
     let failures = conserves_over_a_cycle(|c| {

@@ -100,7 +100,7 @@ fn top_ring_stays_near_its_lower_flank() {
 /// "The 2nd ring moves up and down inside the groove" (3.1.3): its upper clearance falls
 /// below 10 % of its axial clearance at some crank angle.
 #[test]
-#[ignore = "not reproduced at 40 cells: the second ring lifts to within 9.9 µm of its upper \
+#[ignore = "not reproduced at 40 cells: the second ring lifts to within 9.6 µm of its upper \
             flank (the threshold is 8.0 µm, 10 % of 80 µm); see docs/model.md"]
 fn second_ring_leaves_its_lower_flank() {
     let r = last_cycle();
