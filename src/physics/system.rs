@@ -415,6 +415,7 @@ impl RingPack {
         let l = &self.layout;
         let mut y = vec![0.0; l.len()];
         let pc = self.params.crankcase_pressure_pa;
+        let hmin = self.params.contact.min_clearance_m;
         for k in 0..l.n_regions() {
             y[l.region(k)] = pc;
         }
@@ -432,7 +433,6 @@ impl RingPack {
                 let (r_id, r_od, _) = self.reservoir_pair(i, side, g.initial_oil_volume_m3);
                 let p_od = self.region_pressure(&y, l.region_outside(i, side), bc);
                 let n = f.cells();
-                let hmin = self.params.contact.min_clearance_m;
                 let h = floored_clearances(f, lift, g.static_twist_rad, hmin);
                 for (j, h) in h.enumerate() {
                     let s = (j as f64 + 0.5) / n as f64;

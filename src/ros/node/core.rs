@@ -646,8 +646,7 @@ impl NodeCore {
                 self.counters.processed += 1;
                 let out =
                     outputs::build(&self.sim, &adv.observation, &sample, stamp, with_profiles);
-                let mut groove_oil = Vec::new();
-                self.check_groove_oil(&out.oil_flows.groove_oil_fill, stamp, &mut groove_oil);
+                let groove_oil = self.check_groove_oil(&out.oil_flows.groove_oil_fill, stamp);
                 events.push(Event::Outputs(Box::new(out)));
                 events.extend(groove_oil);
             }
@@ -666,7 +665,9 @@ impl NodeCore {
 
     /// Reports a groove's oil leaving 0 .. 100 % of its groove-back volume (WARN) and coming
     /// back (OK), each once per excursion; `fills` per ring, as in `OilFlows.groove_oil_fill`.
-    fn check_groove_oil(&mut self, fills: &[f64], stamp: Time, events: &mut Vec<Event>) {
+    /// The diagnostics, to follow the sample's outputs.
+    fn check_groove_oil(&mut self, fills: &[f64], stamp: Time) -> Vec<Event> {
+        let mut events = Vec::new();
         for (i, &fill) in fills.iter().enumerate().take(self.groove_oil.len()) {
             if !fill.is_finite() {
                 continue;
@@ -713,6 +714,7 @@ impl NodeCore {
                 false,
             ));
         }
+        events
     }
 
     /// Applies a run-time change of a reservoir height parameter
