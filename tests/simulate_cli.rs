@@ -291,3 +291,44 @@ fn out_of_range_cells_exit_with_code_2() {
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(stderr.contains("--cells 1"), "{stderr}");
 }
+
+#[test]
+fn bench_accuracy_runs_the_reference_it_is_given() {
+    let run = Command::new(RINGPACK)
+        .args([
+            "bench",
+            "--cells",
+            "4",
+            "--warmup",
+            "0",
+            "--accuracy",
+            "--reference-scheme",
+            "esdirk4",
+            "--reference-tolerance",
+            "1e-5",
+            "--config",
+        ])
+        .arg(config_path())
+        .output()
+        .expect("run ringpack");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("against the reference (Esdirk4, local error 1e-5"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("ring lift"), "{stdout}");
+}
+
+#[test]
+fn a_reference_setting_without_accuracy_is_refused() {
+    let run = Command::new(RINGPACK)
+        .args(["bench", "--reference-tolerance", "1e-8", "--config"])
+        .arg(config_path())
+        .output()
+        .expect("run ringpack");
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("--accuracy"), "{stderr}");
+}

@@ -9,6 +9,7 @@ use clap::Args;
 
 use super::{samples_per_cycle, CliError, Model, ModelArgs};
 use crate::numerics::newton::{LinearSolverKind, NewtonStats};
+use crate::numerics::params::{SolverParams, TimeScheme};
 use crate::numerics::stepper::StepStats;
 use crate::run::accuracy::{record_cycle, reference_solver, Accuracy, Limits};
 use crate::run::offline::run_samples;
@@ -39,6 +40,29 @@ pub struct BenchArgs {
     /// are from it, against the criteria of issue 5.
     #[arg(long)]
     pub accuracy: bool,
+    /// With `--accuracy`: the reference's time scheme instead of `bdf2`, spelled as
+    /// `solver.time_scheme` is in the configuration file (to check that the reference is
+    /// converged, e.g. against one of another order).
+    #[arg(long, value_name = "SCHEME", value_parser = parse_time_scheme, requires = "accuracy")]
+    pub reference_scheme: Option<TimeScheme>,
+    /// With `--accuracy`: the reference's local error tolerance instead of 1e-7.
+    #[arg(long, value_name = "TOL", value_parser = parse_tolerance, requires = "accuracy")]
+    pub reference_tolerance: Option<f64>,
+}
+
+/// A time scheme as `solver.time_scheme` spells it.
+fn parse_time_scheme(s: &str) -> Result<TimeScheme, String> {
+    serde_yaml_ng::from_str(s).map_err(|_| {
+        format!("`{s}` is not a time scheme (bdf2, backward_euler, tr_bdf2, esdirk3, esdirk4)")
+    })
+}
+
+/// A positive, finite local error tolerance.
+fn parse_tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
 }
 
 /// Solver choices `ringpack bench` can compare.
@@ -279,13 +303,25 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let report = bench(&model, args.warmup, args.cycles, options)?;
     print!("{}", report.render());
     if args.accuracy {
-        print!("{}", accuracy_report(&model, args.warmup + 1)?);
+        let mut reference = reference_solver(&model.config.solver);
+        if let Some(scheme) = args.reference_scheme {
+            reference.time_scheme = scheme;
+        }
+        if let Some(tol) = args.reference_tolerance {
+            reference.local_error_tolerance = tol;
+        }
+        print!("{}", accuracy_report(&model, args.warmup + 1, &reference)?);
     }
     Ok(())
 }
 
-/// Compare cycle `cycles` (1-based) of `model` as configured with the reference run.
-pub fn accuracy_report(model: &Model, cycles: u32) -> Result<String, CliError> {
+/// Compare cycle `cycles` (1-based) of `model` as configured with a run of `reference`
+/// (normally [`reference_solver`] of the configured solver).
+pub fn accuracy_report(
+    model: &Model,
+    cycles: u32,
+    reference: &SolverParams,
+) -> Result<String, CliError> {
     let c = &model.config;
     let interval = c.output.input_interval_deg;
     // record at 1 deg, or at the input interval where that is coarser
@@ -294,9 +330,9 @@ pub fn accuracy_report(model: &Model, cycles: u32) -> Result<String, CliError> {
     let fail = |what: &str, e: crate::run::simulation::SimError| {
         CliError::Accuracy(format!("the {what} run failed: {e}"))
     };
-    let reference = record_cycle(
+    let reference_run = record_cycle(
         &c.ring_pack,
-        &reference_solver(&c.solver),
+        reference,
         &model.cycle,
         reference_interval,
         every,
@@ -312,11 +348,35 @@ pub fn accuracy_report(model: &Model, cycles: u32) -> Result<String, CliError> {
         cycles,
     )
     .map_err(|e| fail("configured", e))?;
-    let acc = Accuracy::compare(&reference, &run).map_err(|e| CliError::Accuracy(e.to_string()))?;
+    let acc =
+        Accuracy::compare(&reference_run, &run).map_err(|e| CliError::Accuracy(e.to_string()))?;
     Ok(format!(
-        "accuracy of cycle {cycles} against the reference ({} steps vs {}; inputs every {reference_interval} deg)\n{}",
+        "accuracy of cycle {cycles} against the reference ({:?}, local error {:e}: {} steps vs {}; inputs every {reference_interval} deg)\n{}",
+        reference.time_scheme,
+        reference.local_error_tolerance,
         run.steps,
-        reference.steps,
+        reference_run.steps,
         acc.render(&Limits::ISSUE_5)
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_scheme_is_spelled_as_in_the_configuration_file() {
+        assert_eq!(parse_time_scheme("esdirk4"), Ok(TimeScheme::Esdirk4));
+        assert_eq!(parse_time_scheme("tr_bdf2"), Ok(TimeScheme::TrBdf2));
+        let e = parse_time_scheme("rk4").unwrap_err();
+        assert!(e.contains("`rk4`") && e.contains("esdirk4"), "{e}");
+    }
+
+    #[test]
+    fn reference_tolerance_must_be_positive_and_finite() {
+        assert_eq!(parse_tolerance("1e-8"), Ok(1e-8));
+        for bad in ["0", "-1e-7", "nan", "inf", "tight"] {
+            assert!(parse_tolerance(bad).is_err(), "{bad}");
+        }
+    }
 }
