@@ -1,7 +1,7 @@
 //! Solver accuracy against a reference run (issue 5): one cycle of the HD diesel baseline
 //! at a small cell count, every setting compared with the reference of
-//! `ringpack::run::accuracy::reference_solver` (BDF2, local error 1e-7, steps <= 0.05 deg)
-//! on ring lift, twist, region pressures, blowby and reservoir oil.
+//! `ringpack::run::accuracy::reference_solver` (ESDIRK4, local error 1e-8, steps <= 0.05
+//! deg) on ring lift, twist, region pressures, blowby and reservoir oil.
 //!
 //! What is shown here: BDF2 with error control is far closer to the reference than
 //! backward Euler at the input interval (the scheme before issue 5), a tighter tolerance
@@ -18,7 +18,9 @@ use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
 use ringpack::numerics::params::{SolverParams, TimeScheme};
 use ringpack::physics::engine::EngineCycle;
-use ringpack::run::accuracy::{record_cycle, reference_solver, Accuracy, CycleRecord, Limits};
+use ringpack::run::accuracy::{
+    record_cycle, record_cycles, reference_solver, Accuracy, CycleRecord, Limits,
+};
 
 /// Control volumes per flank (small, so that the reference stays quick).
 const CELLS: usize = 8;
@@ -133,9 +135,10 @@ fn closer(better: (&str, &Accuracy), worse: (&str, &Accuracy), measures: &[&str]
 }
 
 /// The full criteria of issue 5 for the default settings (ESDIRK4, local error 3e-6), on
-/// the first cycle at 8 cells. At 10 and 40 cells the same settings meet them too, at 40
-/// cells on the second cycle as well (`ringpack bench --cells 40 --warmup 1 --accuracy`,
-/// BENCHMARKS.md).
+/// the first cycle at 8 cells. At 10 and 40 cells the same settings meet them on the
+/// first cycle too; later cycles drift apart from the reference at the oil control ring's
+/// bounce after firing TDC, for any tolerance (`ringpack bench --cells 40 --warmup 1
+/// --accuracy`; BENCHMARKS.md, "Accuracy").
 #[test]
 fn default_settings_meet_the_issue_5_criteria() {
     let (cfg, cycle) = baseline();
@@ -154,4 +157,32 @@ fn default_settings_meet_the_issue_5_criteria() {
         "\n{}",
         a.render(&Limits::ISSUE_5)
     );
+}
+
+/// Recording every cycle of a run gives, for its first cycle, what a run of one cycle
+/// records, and the records of two cycles meet at the boundary sample.
+#[test]
+fn every_cycle_of_a_run_is_recorded_on_its_own() {
+    let (cfg, cycle) = baseline();
+    let interval = cfg.output.input_interval_deg;
+    let all = record_cycles(&cfg.ring_pack, &cfg.solver, &cycle, interval, 1.0, 2)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(all.len(), 2);
+    assert_eq!(all[0], run(&cfg, &cycle, &cfg.solver, interval));
+    for r in &all {
+        assert_eq!(r.angle_deg.len(), 721);
+        assert_eq!((r.angle_deg[0], r.angle_deg[720]), (0.0, 720.0));
+        assert!(
+            r.steps > 0 && r.blowby_kg > 0.0,
+            "{:?}",
+            (r.steps, r.blowby_kg)
+        );
+    }
+    assert_eq!(all[0].lift_m[0][720], all[1].lift_m[0][0]);
+    assert_eq!(
+        all[0].region_pressure_pa[0][720],
+        all[1].region_pressure_pa[0][0]
+    );
+    // the second cycle's totals are its own, not the run's
+    assert!(all[1].blowby_kg < 1.5 * all[0].blowby_kg, "{all:?}");
 }

@@ -11,7 +11,7 @@ use super::{samples_per_cycle, CliError, Model, ModelArgs};
 use crate::numerics::newton::{LinearSolverKind, NewtonStats};
 use crate::numerics::params::{SolverParams, TimeScheme};
 use crate::numerics::stepper::StepStats;
-use crate::run::accuracy::{record_cycle, reference_solver, Accuracy, Limits};
+use crate::run::accuracy::{record_cycles, reference_solver, Accuracy, Limits};
 use crate::run::offline::run_samples;
 use crate::run::simulation::Simulation;
 
@@ -35,17 +35,18 @@ pub struct BenchArgs {
     /// last two (to measure what the extrapolation saves).
     #[arg(long)]
     pub no_extrapolation: bool,
-    /// Also run the reference (BDF2, local error 1e-7, steps <= 0.05 deg, same cells)
+    /// Also run the reference (ESDIRK4, local error 1e-8, steps <= 0.05 deg, same cells)
     /// over the warm-up and first timed cycle and print how far this setting's results
-    /// are from it, against the criteria of issue 5.
+    /// are from it, against the criteria of issue 5: every cycle on one line, the last
+    /// in full.
     #[arg(long)]
     pub accuracy: bool,
-    /// With `--accuracy`: the reference's time scheme instead of `bdf2`, spelled as
+    /// With `--accuracy`: the reference's time scheme instead of `esdirk4`, spelled as
     /// `solver.time_scheme` is in the configuration file (to check that the reference is
     /// converged, e.g. against one of another order).
     #[arg(long, value_name = "SCHEME", value_parser = parse_time_scheme, requires = "accuracy")]
     pub reference_scheme: Option<TimeScheme>,
-    /// With `--accuracy`: the reference's local error tolerance instead of 1e-7.
+    /// With `--accuracy`: the reference's local error tolerance instead of 1e-8.
     #[arg(long, value_name = "TOL", value_parser = parse_tolerance, requires = "accuracy")]
     pub reference_tolerance: Option<f64>,
 }
@@ -315,8 +316,9 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Compare cycle `cycles` (1-based) of `model` as configured with a run of `reference`
-/// (normally [`reference_solver`] of the configured solver).
+/// Compare cycles 1 ..= `cycles` of `model` as configured with a run of `reference`
+/// (normally [`reference_solver`] of the configured solver): one line per cycle where
+/// there is more than one, then the last cycle in full.
 pub fn accuracy_report(
     model: &Model,
     cycles: u32,
@@ -330,7 +332,7 @@ pub fn accuracy_report(
     let fail = |what: &str, e: crate::run::simulation::SimError| {
         CliError::Accuracy(format!("the {what} run failed: {e}"))
     };
-    let reference_run = record_cycle(
+    let reference_runs = record_cycles(
         &c.ring_pack,
         reference,
         &model.cycle,
@@ -339,7 +341,7 @@ pub fn accuracy_report(
         cycles,
     )
     .map_err(|e| fail("reference", e))?;
-    let run = record_cycle(
+    let runs = record_cycles(
         &c.ring_pack,
         &c.solver,
         &model.cycle,
@@ -348,16 +350,38 @@ pub fn accuracy_report(
         cycles,
     )
     .map_err(|e| fail("configured", e))?;
-    let acc =
-        Accuracy::compare(&reference_run, &run).map_err(|e| CliError::Accuracy(e.to_string()))?;
-    Ok(format!(
+    let accs = reference_runs
+        .iter()
+        .zip(&runs)
+        .map(|(r, x)| Accuracy::compare(r, x))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| CliError::Accuracy(e.to_string()))?;
+    let limits = Limits::ISSUE_5;
+    let mut s = String::new();
+    if accs.len() > 1 {
+        s += "accuracy of every cycle against the reference (* beyond the limit)\n";
+        s += &format!(
+            "  cycle{:>14}{:>14}{:>14}{:>11}{:>11}\n",
+            "lift (um)", "twist/range", "pressure/peak", "blowby", "oil"
+        );
+        for (i, a) in accs.iter().enumerate() {
+            s += &format!("  cycle {:<3}{}\n", i + 1, a.row(&limits));
+        }
+    }
+    let (last, run, reference_run) = (
+        accs.last().expect("at least one cycle"),
+        runs.last().expect("at least one cycle"),
+        reference_runs.last().expect("at least one cycle"),
+    );
+    s += &format!(
         "accuracy of cycle {cycles} against the reference ({:?}, local error {:e}: {} steps vs {}; inputs every {reference_interval} deg)\n{}",
         reference.time_scheme,
         reference.local_error_tolerance,
         run.steps,
         reference_run.steps,
-        acc.render(&Limits::ISSUE_5)
-    ))
+        last.render(&limits)
+    );
+    Ok(s)
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@ use super::simulation::{SimError, Simulation};
 use crate::numerics::params::SolverParams;
 use crate::physics::engine::EngineCycle;
 use crate::physics::params::RingPackParams;
+use crate::physics::system::Observation;
 
 /// What a run is judged on: states at common crank angles and the cycle's integrals.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,21 +44,34 @@ pub fn record_cycle(
     record_every_deg: f64,
     cycles: u32,
 ) -> Result<CycleRecord, SimError> {
-    let per_cycle = (720.0 / input_interval_deg).round() as u64;
-    let every = ((record_every_deg / input_interval_deg).round() as u64).max(1);
-    let mut sim = Simulation::new(params.clone(), solver);
-    let start = per_cycle * (cycles.max(1) as u64 - 1);
-    run_samples(
-        &mut sim,
+    let mut all = record_cycles(
+        params,
+        solver,
         cycle,
         input_interval_deg,
-        0..start + 1,
-        |_, _, _, _| {},
+        record_every_deg,
+        cycles,
     )?;
-    let totals0 = sim.totals.clone();
-    let steps0 = sim.stepper.stats.accepted;
+    Ok(all.pop().expect("at least one cycle is recorded"))
+}
+
+/// As [`record_cycle`], but every one of the `cycles` cycles (at least one) is recorded,
+/// first cycle first. Each record starts and ends on a cycle boundary; the sample on a
+/// boundary is in both records that meet there.
+pub fn record_cycles(
+    params: &RingPackParams,
+    solver: &SolverParams,
+    cycle: &EngineCycle,
+    input_interval_deg: f64,
+    record_every_deg: f64,
+    cycles: u32,
+) -> Result<Vec<CycleRecord>, SimError> {
+    let per_cycle = (720.0 / input_interval_deg).round() as u64;
+    let every = ((record_every_deg / input_interval_deg).round() as u64).max(1);
+    let cycles = u64::from(cycles.max(1));
+    let mut sim = Simulation::new(params.clone(), solver);
     let n_rings = sim.pack.layout.n_rings;
-    let mut rec = CycleRecord {
+    let empty = || CycleRecord {
         angle_deg: Vec::new(),
         lift_m: vec![Vec::new(); n_rings],
         twist_rad: vec![Vec::new(); n_rings],
@@ -66,8 +80,8 @@ pub fn record_cycle(
         reservoir_oil_kg: Vec::new(),
         steps: 0,
     };
-    let mut keep = |k: u64, obs: &crate::physics::system::Observation| {
-        rec.angle_deg.push((k - start) as f64 * input_interval_deg);
+    let keep = |rec: &mut CycleRecord, angle_deg: f64, obs: &Observation| {
+        rec.angle_deg.push(angle_deg);
         for (i, r) in obs.rings.iter().enumerate() {
             rec.lift_m[i].push(r.lift_m);
             rec.twist_rad[i].push(r.twist_rad);
@@ -82,25 +96,44 @@ pub fn record_cycle(
             v.push(p);
         }
     };
+    let mut records = Vec::with_capacity(cycles as usize);
+    let mut current = empty();
+    // the first sample sets the start time and state; the cycles run from it
+    run_samples(&mut sim, cycle, input_interval_deg, 0..1, |_, _, _, _| {})?;
     if let Some(obs) = sim.observe() {
-        keep(start, &obs);
+        keep(&mut current, 0.0, &obs);
     }
+    let mut totals0 = sim.totals.clone();
+    let mut steps0 = sim.stepper.stats.accepted;
     run_samples(
         &mut sim,
         cycle,
         input_interval_deg,
-        start + 1..start + per_cycle + 1,
-        |k, _, adv, _| {
-            if (k - start).is_multiple_of(every) {
-                keep(k, &adv.observation);
+        1..per_cycle * cycles + 1,
+        |k, _, adv, sim| {
+            // 1 ..= per_cycle within the cycle that this sample ends or lies in
+            let local = k - (k - 1) / per_cycle * per_cycle;
+            if local.is_multiple_of(every) {
+                keep(
+                    &mut current,
+                    local as f64 * input_interval_deg,
+                    &adv.observation,
+                );
+            }
+            if local == per_cycle {
+                let t = sim.totals.since(&totals0);
+                current.blowby_kg = t.blowby_kg;
+                current.reservoir_oil_kg = t.reservoir_oil_kg;
+                current.steps = sim.stepper.stats.accepted - steps0;
+                totals0 = sim.totals.clone();
+                steps0 = sim.stepper.stats.accepted;
+                let mut next = empty();
+                keep(&mut next, 0.0, &adv.observation);
+                records.push(std::mem::replace(&mut current, next));
             }
         },
     )?;
-    let t = sim.totals.since(&totals0);
-    rec.blowby_kg = t.blowby_kg;
-    rec.reservoir_oil_kg = t.reservoir_oil_kg;
-    rec.steps = sim.stepper.stats.accepted - steps0;
-    Ok(rec)
+    Ok(records)
 }
 
 /// Largest differences of a run from the reference, in the units of the criteria.
@@ -250,6 +283,25 @@ impl Accuracy {
             && self.oil <= limits.oil
     }
 
+    /// The five differences on one line, in the units of [`Accuracy::render`], each
+    /// marked `*` where it is beyond `limits`.
+    pub fn row(&self, limits: &Limits) -> String {
+        let mark = |ok: bool| if ok { ' ' } else { '*' };
+        format!(
+            "{:>10.3}{} {:>10.3} %{} {:>10.3} %{} {:>7.3} %{} {:>7.3} %{}",
+            self.lift_m * 1e6,
+            mark(self.lift_m <= limits.lift_m),
+            self.twist_of_range * 100.0,
+            mark(self.twist_of_range <= limits.twist_of_range),
+            self.pressure_of_peak * 100.0,
+            mark(self.pressure_of_peak <= limits.pressure_of_peak),
+            self.blowby * 100.0,
+            mark(self.blowby <= limits.blowby),
+            self.oil * 100.0,
+            mark(self.oil <= limits.oil),
+        )
+    }
+
     /// One line per criterion: the difference, the limit and whether it is met.
     pub fn render(&self, limits: &Limits) -> String {
         let line = |name: &str, v: String, l: String, ok: bool| {
@@ -305,19 +357,23 @@ impl Accuracy {
     }
 }
 
-/// The reference settings for `solver`: the same model resolution, BDF2 with a local
-/// error tolerance of 1e-7 on every unknown, steps of at most 0.05 deg, Newton to 1e-11
+/// The reference settings for `solver`: the same model resolution, ESDIRK4 with a local
+/// error tolerance of 1e-8 on every unknown, steps of at most 0.05 deg, Newton to 1e-11
 /// with a fresh Jacobian on every iteration.
-/// (At 1e-6 the reference itself was 1.25 % of the twist range from one at 1e-7, above
-/// the 1 % criterion; BENCHMARKS.md, "Accuracy".)
+///
+/// Until 2026-12-18 the reference was BDF2 at 1e-7. On the second cycle at 40 cells that
+/// reference was 2.98 % of the oil control ring's twist range from this one (at its
+/// bounce after firing TDC), and BDF2 at 1e-8 2.24 % from it, while ESDIRK4 at 1e-9 is
+/// 0.016 % from this one (`ringpack bench --reference-scheme`, BENCHMARKS.md,
+/// "Accuracy"). This one also takes a fifth of BDF2's steps.
 pub fn reference_solver(solver: &SolverParams) -> SolverParams {
     SolverParams {
         max_step_deg: 0.05,
         min_step_deg: solver.min_step_deg.min(1e-6),
         newton_tolerance: 1e-11,
         max_newton_iterations: solver.max_newton_iterations.max(20),
-        time_scheme: crate::numerics::params::TimeScheme::Bdf2,
-        local_error_tolerance: 1e-7,
+        time_scheme: crate::numerics::params::TimeScheme::Esdirk4,
+        local_error_tolerance: 1e-8,
         flank_pressure_error_factor: 1.0,
         jacobian_reuse: false,
         ..solver.clone()
@@ -368,6 +424,17 @@ mod tests {
         assert!(Accuracy::compare(&r, &b).unwrap().oil < 1e-7);
         b.reservoir_oil_kg[0][0] = 2.03; // 1.5 % of the largest
         assert!((Accuracy::compare(&r, &b).unwrap().oil - 0.015).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_row_marks_what_is_beyond_the_limits() {
+        let r = rec(5e-6, 3e5, 1.0, 2.0);
+        let a = Accuracy::compare(&r, &rec(5.4e-6, 3.03e5, 1.02, 2.0)).unwrap();
+        let row = a.row(&Limits::ISSUE_5);
+        // lift 0.4 um and pressure 1 % are within, blowby 2 % is not
+        assert_eq!(row.matches('*').count(), 1, "{row}");
+        assert!(row.contains("2.000 %*"), "{row}");
+        assert!(row.contains("0.400 "), "{row}");
     }
 
     #[test]
