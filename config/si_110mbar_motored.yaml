@@ -181,8 +181,8 @@ ringpack:
       newton_tolerance: 1.0e-10    # scaled residual, max norm
       max_newton_iterations: 12    # before the step is cut
       time_scheme: esdirk4         # fourth order, five implicit stages per step (L-stable): keeps the rings' twist oscillations at a fifth of TR-BDF2's steps (tr_bdf2, bdf2: second order; backward_euler: first)
-      local_error_tolerance: 3.0e-6  # adaptive step: largest local error relative to each unknown's scale; 3e-6 meets the issue-5 accuracy criteria with esdirk4 (docs/config.md); 0 = off
-      flank_pressure_error_factor: 10.0  # the flank cell pressures' local error may be 10x the tolerance: 20-30 % fewer steps, still within the issue-5 criteria (docs/config.md)
+      local_error_tolerance: 3.0e-6  # adaptive step: largest local error relative to each unknown's scale; 3e-6 meets the issue-5 accuracy criteria on the first cycle with esdirk4 (docs/config.md); 0 = off
+      flank_pressure_error_factor: 10.0  # the flank cell pressures' local error may be 10x the tolerance: 20-30 % fewer steps, still within the issue-5 criteria on the first cycle (docs/config.md)
       jacobian_reuse: true         # keep the factorised Newton matrix while its steps contract the residual (chord iterations): 6 instead of 14 factorisations a step, 15 % less time on the HD baseline (docs/config.md); false: a fresh Jacobian every iteration
 
     output:
