@@ -18,9 +18,7 @@ use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
 use ringpack::numerics::params::{SolverParams, TimeScheme};
 use ringpack::physics::engine::EngineCycle;
-use ringpack::run::accuracy::{
-    record_cycle, record_cycles, reference_solver, Accuracy, CycleRecord, Limits,
-};
+use ringpack::run::accuracy::{record_cycles, reference_solver, Accuracy, CycleRecord, Limits};
 
 /// Control volumes per flank (small, so that the reference stays quick).
 const CELLS: usize = 8;
@@ -34,8 +32,9 @@ fn baseline() -> (Config, EngineCycle) {
 }
 
 fn run(cfg: &Config, cycle: &EngineCycle, solver: &SolverParams, interval: f64) -> CycleRecord {
-    record_cycle(&cfg.ring_pack, solver, cycle, interval, 1.0, 1)
+    record_cycles(&cfg.ring_pack, solver, cycle, interval, 1.0, 1)
         .unwrap_or_else(|e| panic!("{solver:?}: {e}"))
+        .remove(0)
 }
 
 #[test]

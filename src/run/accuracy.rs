@@ -34,30 +34,10 @@ pub struct CycleRecord {
     pub steps: u64,
 }
 
-/// Run `cycles` cycles of `params` with `solver`, inputs every `input_interval_deg`, and
-/// record the last cycle every `record_every_deg` (a whole multiple of the input interval).
-pub fn record_cycle(
-    params: &RingPackParams,
-    solver: &SolverParams,
-    cycle: &EngineCycle,
-    input_interval_deg: f64,
-    record_every_deg: f64,
-    cycles: u32,
-) -> Result<CycleRecord, SimError> {
-    let mut all = record_cycles(
-        params,
-        solver,
-        cycle,
-        input_interval_deg,
-        record_every_deg,
-        cycles,
-    )?;
-    Ok(all.pop().expect("at least one cycle is recorded"))
-}
-
-/// As [`record_cycle`], but every one of the `cycles` cycles (at least one) is recorded,
-/// first cycle first. Each record starts and ends on a cycle boundary; the sample on a
-/// boundary is in both records that meet there.
+/// Run `cycles` cycles (at least one) of `params` with `solver`, inputs every
+/// `input_interval_deg`, and record every cycle every `record_every_deg` (a whole multiple
+/// of the input interval), first cycle first. Each record starts and ends on a cycle
+/// boundary; the sample on a boundary is in both records that meet there.
 pub fn record_cycles(
     params: &RingPackParams,
     solver: &SolverParams,
