@@ -53,9 +53,7 @@ pub struct BenchArgs {
 
 /// A time scheme as `solver.time_scheme` spells it.
 fn parse_time_scheme(s: &str) -> Result<TimeScheme, String> {
-    serde_yaml_ng::from_str(s).map_err(|_| {
-        format!("`{s}` is not a time scheme (bdf2, backward_euler, tr_bdf2, esdirk3, esdirk4)")
-    })
+    serde_yaml_ng::from_str(s).map_err(|e| format!("`{s}` is not a time scheme: {e}"))
 }
 
 /// A positive, finite local error tolerance.
