@@ -8,7 +8,7 @@
 use std::time::Duration;
 
 use futures::StreamExt;
-use ringpack::ros::context::make_loopback_context;
+use ringpack::ros::context::{make_loopback_context, subscription_matched};
 use ringpack::ros::msgs::builtin_interfaces::Time;
 use ringpack::ros::msgs::std_msgs::Header;
 use ringpack::ros::msgs::{CylinderPressure, RosMessage};
@@ -80,7 +80,7 @@ async fn run(domain: u16) -> Vec<CylinderPressure> {
     tokio::spawn(ok("publisher spinner", pub_node.spinner()).spin());
 
     // Publish only once the subscription is matched, so reliable delivery covers all 20.
-    publisher.wait_for_subscription(&pub_node).await;
+    subscription_matched(&publisher, &pub_node).await;
 
     let send = async {
         for i in 0..COUNT {

@@ -18,7 +18,7 @@ use std::time::Duration;
 use futures::StreamExt;
 use ringpack::physics::engine::EngineCycle;
 use ringpack::ros::args::RosArgs;
-use ringpack::ros::context::make_loopback_context;
+use ringpack::ros::context::{make_loopback_context, publisher_matched, subscription_matched};
 use ringpack::ros::msgs::builtin_interfaces::Time;
 use ringpack::ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
 use ringpack::ros::msgs::{
@@ -184,12 +184,12 @@ async fn lockstep_outputs_equal_a_direct_simulation() {
     });
     let driver = async {
         // Our subscriptions must be matched before the first output.
-        rs.wait_for_publisher(&l.node).await;
-        lp.wait_for_publisher(&l.node).await;
-        gf.wait_for_publisher(&l.node).await;
-        of.wait_for_publisher(&l.node).await;
-        fp.wait_for_publisher(&l.node).await;
-        pf.wait_for_publisher(&l.node).await;
+        publisher_matched(&rs, &l.node).await;
+        publisher_matched(&lp, &l.node).await;
+        publisher_matched(&gf, &l.node).await;
+        publisher_matched(&of, &l.node).await;
+        publisher_matched(&fp, &l.node).await;
+        publisher_matched(&pf, &l.node).await;
         let opts = PublisherOptions {
             resolution_deg: RES,
             cycles: 1,
@@ -315,9 +315,9 @@ async fn namespaces_and_remaps() {
     let n1 = run(&ctx1, s1, stop.clone());
     let n3 = run(&ctx3, s3, stop.clone());
     let driver = async {
-        rs1.wait_for_publisher(&l.node).await;
-        rs3.wait_for_publisher(&l.node).await;
-        bb3.wait_for_publisher(&l.node).await;
+        publisher_matched(&rs1, &l.node).await;
+        publisher_matched(&rs3, &l.node).await;
+        publisher_matched(&bb3, &l.node).await;
         let opts = PublisherOptions {
             resolution_deg: res,
             cycles: 1,
@@ -433,9 +433,9 @@ async fn reservoir_change_through_the_parameter_service() {
     // matters (at BOD the flow is outwards and the reservoir height has no effect)
     let new_bid = 60e-6;
     let driver = async {
-        p.wait_for_subscription(&l.node).await;
-        m.wait_for_subscription(&l.node).await;
-        rs.wait_for_publisher(&l.node).await;
+        subscription_matched(&p, &l.node).await;
+        subscription_matched(&m, &l.node).await;
+        publisher_matched(&rs, &l.node).await;
         client.wait_for_service(&l.node).await;
         tokio::time::sleep(Duration::from_millis(200)).await;
         let mut stream = Box::pin(rs.async_stream());
@@ -540,9 +540,9 @@ async fn bad_input_over_dds() {
     });
     let res = 10.0;
     let driver = async {
-        p.wait_for_subscription(&l.node).await;
-        m.wait_for_subscription(&l.node).await;
-        rs.wait_for_publisher(&l.node).await;
+        subscription_matched(&p, &l.node).await;
+        subscription_matched(&m, &l.node).await;
+        publisher_matched(&rs, &l.node).await;
         tokio::time::sleep(Duration::from_millis(200)).await;
         let mut stream = Box::pin(rs.async_stream());
         step(&p, &m, &mut stream, messages(&cycle, res, 1000, 0)).await;

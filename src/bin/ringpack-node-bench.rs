@@ -36,8 +36,9 @@ use clap::Parser;
 use futures::StreamExt;
 use ringpack::io::trace::load_engine_cycle;
 use ringpack::ros::args::RosArgs;
-use ringpack::ros::context::new_tool_node;
-use ringpack::ros::context::{domain_id_from, make_loopback_context};
+use ringpack::ros::context::{
+    domain_id_from, make_loopback_context, new_tool_node, publisher_matched, subscription_matched,
+};
 use ringpack::ros::msgs::{CylinderPressure, PistonKinematics, RingStates, RosMessage};
 use ringpack::ros::node::{reliable_qos, run, NodeSetup, RunSummary};
 use ringpack::ros::publisher::{messages, reference_sample, DEFAULT_EPOCH_S};
@@ -443,9 +444,9 @@ async fn drive(
     );
 
     let discovered = async {
-        p_pub.wait_for_subscription(&node).await;
-        k_pub.wait_for_subscription(&node).await;
-        rs_sub.wait_for_publisher(&node).await;
+        subscription_matched(&p_pub, &node).await;
+        subscription_matched(&k_pub, &node).await;
+        publisher_matched(&rs_sub, &node).await;
     };
     if tokio::time::timeout(Duration::from_secs(30), discovered)
         .await

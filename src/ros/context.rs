@@ -16,9 +16,11 @@
 //! well-known ports on 127.0.0.1, on by default).
 
 use std::net::{IpAddr, Ipv4Addr};
+use std::time::Duration;
 
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
-use ros2_client::{Context, Node, NodeName, NodeOptions};
+use ros2_client::{Context, Node, NodeName, NodeOptions, Publisher, Subscription};
+use serde::Serialize;
 
 /// Environment variable: the DDS domain (0..=232), as in ROS 2.
 pub const ENV_DOMAIN_ID: &str = "ROS_DOMAIN_ID";
@@ -153,6 +155,36 @@ pub fn new_tool_node(ctx: &Context, namespace: &str, name: &str) -> Result<Node,
             .start_parameter_services(false),
     )
     .map_err(|e| format!("node: {e:?}"))
+}
+
+/// How often [`subscription_matched`] and [`publisher_matched`] read the match count.
+pub const MATCH_POLL: Duration = Duration::from_millis(20);
+
+/// Resolves once `publisher` (created by `node`, whose spinner must be running) has
+/// matched at least one subscription; possibly never, so bound it with a timeout.
+///
+/// Use this instead of ros2-client's `Publisher::wait_for_subscription`. That one waits
+/// for a match event on a channel of 8 that drops events when it is full (ros2-client
+/// 0.12.1, `Node::status_receiver`). A new node's burst of discovery events can drop the
+/// one it waits for, and then it waits forever: in `tests/node_e2e.rs`, with both cores
+/// busy, 3 of 11 runs of `namespaces_and_remaps` ended that way ("no subscriber on
+/// /cyl3/engine/cylinder_pressure" after 90 s). This function reads the match count
+/// instead, every [`MATCH_POLL`]. The node's spinner keeps that count up to date
+/// whatever happens to the events.
+pub async fn subscription_matched<M: Serialize>(publisher: &Publisher<M>, node: &Node) {
+    while publisher.get_subscription_count(node) == 0 {
+        tokio::time::sleep(MATCH_POLL).await;
+    }
+}
+
+/// Resolves once `subscription` (created by `node`, whose spinner must be running) has
+/// matched at least one publisher; possibly never. For the same reason as
+/// [`subscription_matched`], use it instead of ros2-client's
+/// `Subscription::wait_for_publisher`.
+pub async fn publisher_matched<M: 'static>(subscription: &Subscription<M>, node: &Node) {
+    while subscription.get_publisher_count(node) == 0 {
+        tokio::time::sleep(MATCH_POLL).await;
+    }
 }
 
 #[cfg(test)]

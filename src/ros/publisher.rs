@@ -19,7 +19,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::ros::context::new_tool_node;
+use crate::ros::context::{new_tool_node, publisher_matched, subscription_matched};
 use futures::StreamExt;
 use ros2_client::{Context, Name};
 
@@ -243,14 +243,14 @@ pub async fn run(
         PublisherError::NotMatched(format!("{what} {}", resolver.resolve_topic(topic)))
     };
     let discovered = async {
-        tokio::time::timeout_at(deadline, p_pub.wait_for_subscription(&node))
+        tokio::time::timeout_at(deadline, subscription_matched(&p_pub, &node))
             .await
             .map_err(|_| not_matched("no subscriber on", topics::CYLINDER_PRESSURE))?;
-        tokio::time::timeout_at(deadline, k_pub.wait_for_subscription(&node))
+        tokio::time::timeout_at(deadline, subscription_matched(&k_pub, &node))
             .await
             .map_err(|_| not_matched("no subscriber on", topics::PISTON_KINEMATICS))?;
         if let Some(s) = &rs_sub {
-            tokio::time::timeout_at(deadline, s.wait_for_publisher(&node))
+            tokio::time::timeout_at(deadline, publisher_matched(s, &node))
                 .await
                 .map_err(|_| not_matched("no publisher on", topics::RING_STATES))?;
         }
