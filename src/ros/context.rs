@@ -157,34 +157,39 @@ pub fn new_tool_node(ctx: &Context, namespace: &str, name: &str) -> Result<Node,
     .map_err(|e| format!("node: {e:?}"))
 }
 
-/// How often [`subscription_matched`] and [`publisher_matched`] read the match count.
-pub const MATCH_POLL: Duration = Duration::from_millis(20);
+/// How long [`subscription_matched`] and [`publisher_matched`] wait for a match event
+/// before they look at the match state again.
+pub const MATCH_RECHECK: Duration = Duration::from_millis(250);
 
 /// Resolves once `publisher` (created by `node`, whose spinner must be running) has
 /// matched at least one subscription; possibly never, so bound it with a timeout.
 ///
-/// Use this instead of ros2-client's `Publisher::wait_for_subscription`. That one waits
-/// for a match event on a channel of 8 that drops events when it is full (ros2-client
-/// 0.12.1, `Node::status_receiver`). A new node's burst of discovery events can drop the
-/// one it waits for, and then it waits forever: in `tests/node_e2e.rs`, with both cores
-/// busy, 3 of 11 runs of `namespaces_and_remaps` ended that way ("no subscriber on
-/// /cyl3/engine/cylinder_pressure" after 90 s). This function reads the match count
-/// instead, every [`MATCH_POLL`]. The node's spinner keeps that count up to date
-/// whatever happens to the events.
+/// Use this instead of ros2-client's `Publisher::wait_for_subscription` alone. That one
+/// reads the match state once and then waits for a match event on a channel of 8 that
+/// drops events when it is full (ros2-client 0.12.1, `Node::status_receiver`). A new
+/// node's burst of discovery events can drop the event it waits for, and then it waits
+/// forever. In `tests/node_e2e.rs`, with both cores busy, 3 of 11 runs of
+/// `namespaces_and_remaps` ended that way ("no subscriber on
+/// /cyl3/engine/cylinder_pressure" after 90 s). The spinner records the match whatever
+/// happens to the event, so this function starts a new wait every [`MATCH_RECHECK`].
+/// Each new wait reads the match state first. (Polling `get_subscription_count` instead
+/// would log an error on every call until the first match.)
 pub async fn subscription_matched<M: Serialize>(publisher: &Publisher<M>, node: &Node) {
-    while publisher.get_subscription_count(node) == 0 {
-        tokio::time::sleep(MATCH_POLL).await;
-    }
+    while tokio::time::timeout(MATCH_RECHECK, publisher.wait_for_subscription(node))
+        .await
+        .is_err()
+    {}
 }
 
 /// Resolves once `subscription` (created by `node`, whose spinner must be running) has
 /// matched at least one publisher; possibly never. For the same reason as
 /// [`subscription_matched`], use it instead of ros2-client's
-/// `Subscription::wait_for_publisher`.
+/// `Subscription::wait_for_publisher` alone.
 pub async fn publisher_matched<M: 'static>(subscription: &Subscription<M>, node: &Node) {
-    while subscription.get_publisher_count(node) == 0 {
-        tokio::time::sleep(MATCH_POLL).await;
-    }
+    while tokio::time::timeout(MATCH_RECHECK, subscription.wait_for_publisher(node))
+        .await
+        .is_err()
+    {}
 }
 
 #[cfg(test)]
