@@ -18,7 +18,9 @@ use std::time::Duration;
 use futures::StreamExt;
 use ringpack::physics::engine::EngineCycle;
 use ringpack::ros::args::RosArgs;
-use ringpack::ros::context::{make_loopback_context, publisher_matched, subscription_matched};
+use ringpack::ros::context::{
+    make_loopback_context, publisher_matched, service_matched, subscription_matched,
+};
 use ringpack::ros::msgs::builtin_interfaces::Time;
 use ringpack::ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
 use ringpack::ros::msgs::{
@@ -436,7 +438,7 @@ async fn reservoir_change_through_the_parameter_service() {
         subscription_matched(&p, &l.node).await;
         subscription_matched(&m, &l.node).await;
         publisher_matched(&rs, &l.node).await;
-        client.wait_for_service(&l.node).await;
+        service_matched(&client, &l.node).await;
         tokio::time::sleep(Duration::from_millis(200)).await;
         let mut stream = Box::pin(rs.async_stream());
         let mut got = Vec::new();

@@ -19,7 +19,8 @@ use std::net::{IpAddr, Ipv4Addr};
 use std::time::Duration;
 
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
-use ros2_client::{Context, Node, NodeName, NodeOptions, Publisher, Subscription};
+use ros2_client::service::Client;
+use ros2_client::{Context, Message, Node, NodeName, NodeOptions, Publisher, Subscription};
 use serde::Serialize;
 
 /// Environment variable: the DDS domain (0..=232), as in ROS 2.
@@ -187,6 +188,21 @@ pub async fn subscription_matched<M: Serialize>(publisher: &Publisher<M>, node: 
 /// `Subscription::wait_for_publisher` alone.
 pub async fn publisher_matched<M: 'static>(subscription: &Subscription<M>, node: &Node) {
     while tokio::time::timeout(MATCH_RECHECK, subscription.wait_for_publisher(node))
+        .await
+        .is_err()
+    {}
+}
+
+/// Resolves once the service `client` (created by `node`, whose spinner must be running)
+/// has matched a server in both directions; possibly never. For the same reason as
+/// [`subscription_matched`], use it instead of ros2-client's `Client::wait_for_service`
+/// alone (that one waits on the same events).
+pub async fn service_matched<Req, Resp>(client: &Client<Req, Resp>, node: &Node)
+where
+    Req: Message + 'static,
+    Resp: Message + 'static,
+{
+    while tokio::time::timeout(MATCH_RECHECK, client.wait_for_service(node))
         .await
         .is_err()
     {}
