@@ -158,9 +158,14 @@ pub fn new_tool_node(ctx: &Context, namespace: &str, name: &str) -> Result<Node,
     .map_err(|e| format!("node: {e:?}"))
 }
 
-/// How long [`subscription_matched`] and [`publisher_matched`] wait for a match event
-/// before they look at the match state again.
+/// How long [`subscription_matched`], [`publisher_matched`] and [`service_matched`] wait
+/// for a match event before they look at the match state again.
 pub const MATCH_RECHECK: Duration = Duration::from_millis(250);
+
+/// Runs the wait `wait()` makes, and a new one every [`MATCH_RECHECK`], until one ends.
+async fn rewait<F: std::future::Future<Output = ()>>(mut wait: impl FnMut() -> F) {
+    while tokio::time::timeout(MATCH_RECHECK, wait()).await.is_err() {}
+}
 
 /// Resolves once `publisher` (created by `node`, whose spinner must be running) has
 /// matched at least one subscription; possibly never, so bound it with a timeout.
@@ -176,10 +181,7 @@ pub const MATCH_RECHECK: Duration = Duration::from_millis(250);
 /// Each new wait reads the match state first. (Polling `get_subscription_count` instead
 /// would log an error on every call until the first match.)
 pub async fn subscription_matched<M: Serialize>(publisher: &Publisher<M>, node: &Node) {
-    while tokio::time::timeout(MATCH_RECHECK, publisher.wait_for_subscription(node))
-        .await
-        .is_err()
-    {}
+    rewait(|| publisher.wait_for_subscription(node)).await;
 }
 
 /// Resolves once `subscription` (created by `node`, whose spinner must be running) has
@@ -187,10 +189,7 @@ pub async fn subscription_matched<M: Serialize>(publisher: &Publisher<M>, node: 
 /// [`subscription_matched`], use it instead of ros2-client's
 /// `Subscription::wait_for_publisher` alone.
 pub async fn publisher_matched<M: 'static>(subscription: &Subscription<M>, node: &Node) {
-    while tokio::time::timeout(MATCH_RECHECK, subscription.wait_for_publisher(node))
-        .await
-        .is_err()
-    {}
+    rewait(|| subscription.wait_for_publisher(node)).await;
 }
 
 /// Resolves once the service `client` (created by `node`, whose spinner must be running)
@@ -202,10 +201,7 @@ where
     Req: Message + 'static,
     Resp: Message + 'static,
 {
-    while tokio::time::timeout(MATCH_RECHECK, client.wait_for_service(node))
-        .await
-        .is_err()
-    {}
+    rewait(|| client.wait_for_service(node)).await;
 }
 
 #[cfg(test)]
@@ -219,6 +215,28 @@ mod tests {
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect();
         move |k| m.get(k).cloned()
+    }
+
+    #[tokio::test(flavor = "current_thread")]
+    async fn rewait_starts_a_new_wait_when_one_hangs() {
+        // the first wait never ends (its event was lost), the second ends at once
+        let calls = std::cell::Cell::new(0);
+        let waits = rewait(|| {
+            calls.set(calls.get() + 1);
+            let hangs = calls.get() == 1;
+            async move {
+                if hangs {
+                    std::future::pending::<()>().await;
+                }
+            }
+        });
+        let ended = tokio::time::timeout(10 * MATCH_RECHECK, waits).await;
+        assert!(
+            ended.is_ok(),
+            "still waiting after {:?}",
+            10 * MATCH_RECHECK
+        );
+        assert_eq!(calls.get(), 2);
     }
 
     #[test]
