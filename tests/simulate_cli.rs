@@ -282,14 +282,17 @@ fn missing_config_file_exits_with_code_2_naming_the_file() {
 
 #[test]
 fn out_of_range_cells_exit_with_code_2() {
-    let run = Command::new(RINGPACK)
-        .args(["bench", "--cells", "1", "--config"])
-        .arg(config_path())
-        .output()
-        .expect("run ringpack");
-    assert_eq!(run.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert!(stderr.contains("--cells 1"), "{stderr}");
+    for bad in ["1", "-5", "401", "ten"] {
+        let run = Command::new(RINGPACK)
+            .args(["bench", "--cells", bad, "--config"])
+            .arg(config_path())
+            .output()
+            .expect("run ringpack");
+        assert_eq!(run.status.code(), Some(2), "--cells {bad}");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(stderr.contains("--cells"), "{stderr}");
+        assert!(stderr.contains("integer from 4 to 400"), "{stderr}");
+    }
 }
 
 #[test]

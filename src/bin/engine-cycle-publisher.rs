@@ -33,8 +33,8 @@ struct Cli {
     /// Crank-angle interval between samples, deg. Default: output.input_interval_deg.
     #[arg(long)]
     resolution_deg: Option<f64>,
-    /// Number of 720-deg cycles.
-    #[arg(long, default_value_t = 1)]
+    /// Number of 720-deg cycles (at least 1).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     cycles: u32,
     /// Engine speed, rpm (default: engine.speed_rpm of the configuration).
     #[arg(long)]

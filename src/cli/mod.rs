@@ -72,12 +72,23 @@ pub struct ModelArgs {
     #[arg(long, value_name = "FILE", default_value = DEFAULT_CONFIG)]
     pub config: PathBuf,
     /// Control volumes per flank (overrides `solver.cells_per_flank`; 4 to 400).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = parse_cells)]
     pub cells: Option<usize>,
     /// Override a configuration key, e.g. `-p solver.newton_tolerance=1.0e-8` (the value
     /// is YAML; repeatable; the key must exist in the file).
     #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+}
+
+/// Parses `--cells`: an integer in [`CELLS_RANGE`], with the range in the error.
+fn parse_cells(text: &str) -> Result<usize, String> {
+    let (lo, hi) = (CELLS_RANGE.start(), CELLS_RANGE.end());
+    match text.trim().parse::<i64>() {
+        Ok(n) if n >= *lo as i64 && n <= *hi as i64 => Ok(n as usize),
+        _ => Err(format!(
+            "must be an integer from {lo} to {hi}, got {text:?}"
+        )),
+    }
 }
 
 /// Why a command failed.

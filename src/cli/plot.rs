@@ -202,9 +202,16 @@ pub fn run(args: &PlotArgs) -> Result<(), CliError> {
         path: args.out.clone(),
         source,
     })?;
+    // The list of files goes to stdout; a closed stdout (`ringpack plot ... | head`) stops
+    // the listing, not the drawing.
+    let mut stdout = std::io::stdout().lock();
+    let mut listing = true;
     for f in &figures {
         for path in write_figure(f, &args.out)? {
-            println!("{}", path.display());
+            if listing {
+                use std::io::Write;
+                listing = writeln!(stdout, "{}", path.display()).is_ok();
+            }
         }
     }
     Ok(())
@@ -217,19 +224,35 @@ pub fn write_figure(fig: &Figure, out: &Path) -> Result<Vec<PathBuf>, CliError> 
     let err = |p: &Path, e: String| CliError::Plot(format!("{}: {e}", p.display()));
     {
         let root = BitMapBackend::new(&png, FIGURE_SIZE).into_drawing_area();
-        render(&root, fig).map_err(|e| err(&png, e))?;
+        render(&root, fig, Lines::Segments).map_err(|e| err(&png, e))?;
         root.present().map_err(|e| err(&png, e.to_string()))?;
     }
     {
         let root = SVGBackend::new(&svg, FIGURE_SIZE).into_drawing_area();
-        render(&root, fig).map_err(|e| err(&svg, e))?;
+        render(&root, fig, Lines::Joined).map_err(|e| err(&svg, e))?;
         root.present().map_err(|e| err(&svg, e.to_string()))?;
     }
     Ok(vec![png, svg])
 }
 
+/// How a line series is stroked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lines {
+    /// One polyline per series (vector backends: the renderer joins the segments).
+    Joined,
+    /// One path per segment. plotters' bitmap backend joins a wide polyline with miters
+    /// and no miter limit, so a steep spike (a lift or twist transient) is drawn as a
+    /// spike to the image edge, across the axes and labels; separate segments have no
+    /// joins.
+    Segments,
+}
+
 /// Draw `fig` onto `root`.
-pub fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String>
+pub fn render<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    lines: Lines,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -244,7 +267,7 @@ where
     let rows = fig.panels.len().div_ceil(cols).max(1);
     let areas = body.split_evenly((rows, cols));
     for (area, panel) in areas.iter().zip(&fig.panels) {
-        draw_panel(area, panel)?;
+        draw_panel(area, panel, lines)?;
     }
     Ok(())
 }
@@ -289,7 +312,11 @@ fn ranges(p: &Panel) -> (f64, f64, f64, f64) {
     (x0, x1, y0 - pad, y1 + pad)
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String>
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    lines: Lines,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -307,9 +334,17 @@ where
         y0 = y0.min(y1);
     }
     if p.log_y {
-        draw_in(area, p, (x0, x1), (y0..y1).log_scale(), (y0, y1), plot_px)
+        draw_in(
+            area,
+            p,
+            (x0, x1),
+            (y0..y1).log_scale(),
+            (y0, y1),
+            plot_px,
+            lines,
+        )
     } else {
-        draw_in(area, p, (x0, x1), y0..y1, (y0, y1), plot_px)
+        draw_in(area, p, (x0, x1), y0..y1, (y0, y1), plot_px, lines)
     }
 }
 
@@ -320,6 +355,7 @@ fn draw_in<DB, Y>(
     y: Y,
     (y_lo, y_hi): (f64, f64),
     plot_px: f64,
+    lines: Lines,
 ) -> Result<(), String>
 where
     DB: DrawingBackend,
@@ -362,6 +398,12 @@ where
         let c = color(s.color);
         let pts: Vec<(f64, f64)> = s.points.iter().filter(keep).copied().collect();
         let anno = match s.kind {
+            Kind::Line if lines == Lines::Segments => chart
+                .draw_series(
+                    pts.windows(2)
+                        .map(|w| PathElement::new(vec![w[0], w[1]], c.stroke_width(2))),
+                )
+                .map_err(e)?,
             Kind::Line => chart
                 .draw_series(LineSeries::new(pts, c.stroke_width(2)))
                 .map_err(e)?,
@@ -1293,13 +1335,19 @@ fn groove_film_by_cycle_figures(
 /// (% of its groove-back volume, column `groove_oil_fill`) and the oil in its flank
 /// clearances (mg, column `flank_oil_kg`; a recording has no such column and gets the first
 /// panel only) against the cycle number (crank angle / 720 deg, 0 = start of the run).
-/// `None` if the run has fewer than two cycles or no groove fill.
+/// `None` if the run spans fewer than two whole cycles or has no groove fill (the row
+/// that closes a run's last cycle is tagged with the next cycle's number, so the cycle
+/// tags alone would count one cycle too many).
 fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
-    if ts.cycles()?.len() < 2 {
+    let angle = ts.column("crank_angle_deg")?;
+    let cycles_spanned = match (angle.first(), angle.last()) {
+        (Some(first), Some(last)) => ((last - first) / 720.0).round(),
+        _ => 0.0,
+    };
+    if cycles_spanned < 2.0 {
         return Ok(None);
     }
     let rings = ts.rings();
-    let angle = ts.column("crank_angle_deg")?;
     let pts = |col: &str, scale: f64| -> Result<Vec<(f64, f64)>, CliError> {
         let v = ts.column(col)?;
         Ok(angle
@@ -1356,10 +1404,7 @@ fn groove_filling_figure(ts: &TimeSeries) -> Result<Option<Figure>, CliError> {
     }
     Ok(Some(Figure {
         name: "groove_filling".into(),
-        title: format!(
-            "Groove oil over {:.0} cycles (thesis Fig. 4-37, 4-38)",
-            (angle.last().copied().unwrap_or(0.0) - angle.first().copied().unwrap_or(0.0)) / 720.0
-        ),
+        title: format!("Groove oil over {cycles_spanned:.0} cycles (thesis Fig. 4-37, 4-38)"),
         columns: 1,
         panels,
     }))

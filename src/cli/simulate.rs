@@ -267,7 +267,7 @@ fn print_summary(args: &SimulateArgs, s: &RunSummary, sim: &Simulation) {
     println!("  ring lift (of axial clearance), mid-flank lower clearance, twist");
     for (r, g) in s.rings.iter().zip(&sim.pack.rings) {
         println!(
-            "    {:<12} {:>7.2} .. {:>7.2} um (of {:.1} um); lower {:.2} .. {:.2} um; twist {:.3e} .. {:.3e} rad",
+            "    {:<12} {:>7.2} .. {:>7.2} µm (of {:.1} µm); lower {:.2} .. {:.2} µm; twist {:.3e} .. {:.3e} rad",
             r.name,
             r.lift_min_m * 1e6,
             r.lift_max_m * 1e6,

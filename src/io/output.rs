@@ -110,6 +110,17 @@ pub fn push_f64(out: &mut String, v: f64) {
     };
 }
 
+/// A crank angle in degrees as written to the CSV files: rounded to 1e-7 deg (0.01 ns at
+/// 1800 rpm, far below the nanosecond of a sample's stamp), so that the binary round-off
+/// of the radian-to-degree conversion does not show as `719.4999959999999`.
+pub fn angle_deg_for_output(deg: f64) -> f64 {
+    if deg.is_finite() && deg.abs() < 1e9 {
+        (deg * 1e7).round() / 1e7
+    } else {
+        deg
+    }
+}
+
 /// The column names of `timeseries.csv` for `pack`.
 pub fn timeseries_header(pack: &RingPack) -> Vec<String> {
     let mut h: Vec<String> = [
@@ -264,9 +275,9 @@ impl TimeSeriesWriter {
             push_f64(line, v);
             line.push(',');
         };
-        f(s.crank_angle_rad.to_degrees());
+        f(angle_deg_for_output(s.crank_angle_rad.to_degrees()));
         f(row.cycle as f64);
-        f(row.cycle_angle_deg);
+        f(angle_deg_for_output(row.cycle_angle_deg));
         f(s.time_s);
         f(s.cylinder_pressure_pa);
         f(s.piston_velocity_m_per_s);
@@ -384,9 +395,12 @@ impl ProfileWriter {
                 let p = pack.flank_profile(y, i, side);
                 for j in 0..p.x_m.len() {
                     let _ = write!(s, "{cycle},");
-                    push_f64(&mut s, sample.crank_angle_rad.to_degrees());
+                    push_f64(
+                        &mut s,
+                        angle_deg_for_output(sample.crank_angle_rad.to_degrees()),
+                    );
                     s.push(',');
-                    push_f64(&mut s, cycle_angle_deg);
+                    push_f64(&mut s, angle_deg_for_output(cycle_angle_deg));
                     let _ = write!(s, ",{name},{},{j}", side.name());
                     for v in [
                         p.x_m[j],
@@ -443,6 +457,20 @@ mod tests {
         let at = |c: &str| h.iter().position(|x| *x == format!("ring1_{name}_{c}"));
         assert!(at("groove_oil_kg").is_some());
         assert_eq!(at("groove_oil_fill"), at("groove_oil_kg").map(|k| k + 1));
+    }
+
+    #[test]
+    fn output_angles_carry_no_conversion_noise() {
+        let mut s = String::new();
+        push_f64(&mut s, angle_deg_for_output(719.4999959999999));
+        assert_eq!(s, "719.499996");
+        s.clear();
+        push_f64(
+            &mut s,
+            angle_deg_for_output((4.0 * std::f64::consts::PI).to_degrees()),
+        );
+        assert_eq!(s, "720");
+        assert!(angle_deg_for_output(f64::NAN).is_nan());
     }
 
     #[test]

@@ -479,6 +479,20 @@ fn parse_param(flag: &str, value: &str) -> Result<ParamRule, ArgsError> {
         value: value.to_owned(),
         reason,
     };
+    // `NAME=VALUE` is accepted beside ROS 2's `NAME:=VALUE`, so that the spelling of
+    // `ringpack simulate -p KEY=VALUE` works here too (a parameter name has no `=`).
+    let normalized;
+    let value = if !value.contains(":=") {
+        match value.split_once('=') {
+            Some((lhs, rhs)) => {
+                normalized = format!("{lhs}:={rhs}");
+                normalized.as_str()
+            }
+            None => value,
+        }
+    } else {
+        value
+    };
     let (node, name, text) = split_rule(flag, value)?;
     let name_ok = name.split('.').all(|part| {
         !part.is_empty() && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
@@ -859,6 +873,16 @@ mod tests {
             q.map(|q| q.params()[0].value.clone()),
             Ok(Value::String("two words".into()))
         );
+    }
+
+    #[test]
+    fn params_take_the_simulate_spelling_too() {
+        let ros = ok("--ros-args -p solver.cells_per_flank:=20 -p n:top:=1");
+        let plain = ok("--ros-args -p solver.cells_per_flank=20 -p n:top=1");
+        assert_eq!(ros.params(), plain.params());
+        // A value holding `=` keeps it when the ROS spelling is used.
+        let s = ok("--ros-args -p node.label:=a=b");
+        assert_eq!(s.params()[0].value, Value::String("a=b".into()));
     }
 
     #[test]

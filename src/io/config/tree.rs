@@ -375,16 +375,17 @@ pub(crate) fn apply_override(
     Ok(())
 }
 
-/// Parses an override written as `key=value`, the value being YAML (`0.001`, `true`,
-/// `[0.0, 90.0]`, `"text"`).
+/// Parses an override written as `key=value` or, as ROS 2 writes it, `key:=value`, the
+/// value being YAML (`0.001`, `true`, `[0.0, 90.0]`, `"text"`).
 pub fn parse_override(text: &str) -> Result<(String, Value), ConfigError> {
     let bad = |detail: &str| ConfigError::BadOverride {
         text: text.to_string(),
         detail: detail.to_string(),
     };
     let (key, value) = text
-        .split_once('=')
-        .ok_or_else(|| bad("expected key=value"))?;
+        .split_once(":=")
+        .or_else(|| text.split_once('='))
+        .ok_or_else(|| bad("expected key=value (or key:=value)"))?;
     let key = key.trim();
     if key.is_empty() {
         return Err(bad("empty key before `=`"));
@@ -403,6 +404,17 @@ pub fn parse_override(text: &str) -> Result<(String, Value), ConfigError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn both_override_spellings_parse_alike() {
+        let plain = parse_override("solver.time_scheme=bdf2").unwrap();
+        let ros = parse_override("solver.time_scheme:=bdf2").unwrap();
+        assert_eq!(plain, ros);
+        assert_eq!(plain.0, "solver.time_scheme");
+        let (_, v) = parse_override("output.profile_crank_angles_deg:=[0.0, 1.5]").unwrap();
+        assert_eq!(v, serde_yaml_ng::from_str::<Value>("[0.0, 1.5]").unwrap());
+        assert!(parse_override("solver.time_scheme").is_err());
+    }
 
     #[test]
     fn paths_round_trip() {
