@@ -18,6 +18,8 @@ mod error;
 mod tree;
 mod validate;
 
+pub use validate::KeyRange;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -79,6 +81,12 @@ struct RawParameters {
 }
 
 impl Config {
+    /// The allowed interval of every numeric key the loader range-checks (the same rules as
+    /// the checks of [`Config::load_layered`]), as ROS parameter descriptors show them.
+    pub fn parameter_ranges(&self) -> Vec<KeyRange> {
+        validate::ranges(&self.ring_pack, &self.solver, &self.output)
+    }
+
     /// Loads one file for node [`DEFAULT_NODE_NAME`].
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
         Self::load_layered(&[path.to_path_buf()], &[], DEFAULT_NODE_NAME)

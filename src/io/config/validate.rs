@@ -29,6 +29,22 @@ enum End {
 }
 use End::{Closed, Open};
 
+/// The interval a numeric key must lie in, as [`check`] applies it (for parameter
+/// descriptors: `crate::ros::node::params`). Counts have `integer` set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeyRange {
+    /// Dotted key below `ros__parameters`.
+    pub key: String,
+    /// Lower bound and whether it is allowed.
+    pub lo: (f64, bool),
+    /// Upper bound and whether it is allowed.
+    pub hi: (f64, bool),
+    /// Unit ("" for none).
+    pub unit: String,
+    /// A count (integer key).
+    pub integer: bool,
+}
+
 /// Formats a number for messages: plain for moderate magnitudes, exponent otherwise.
 pub(crate) fn fmt_num(x: f64) -> String {
     // Round to 10 significant digits so that sums print without binary noise.
@@ -61,6 +77,7 @@ fn interval_text(lo: End, hi: End, unit: &str) -> String {
 struct Checker<'a> {
     provenance: &'a Provenance,
     out: Vec<RangeViolation>,
+    ranges: Vec<KeyRange>,
 }
 
 impl Checker<'_> {
@@ -84,6 +101,17 @@ impl Checker<'_> {
 
     /// `x` must lie in the interval; NaN never does.
     fn range(&mut self, key: &str, x: f64, lo: End, hi: End, unit: &str) {
+        let end = |e| match e {
+            Closed(v) => (v, true),
+            Open(v) => (v, false),
+        };
+        self.ranges.push(KeyRange {
+            key: key.to_string(),
+            lo: end(lo),
+            hi: end(hi),
+            unit: unit.to_string(),
+            integer: false,
+        });
         let above = match lo {
             Closed(v) => x >= v,
             Open(v) => x > v,
@@ -99,6 +127,13 @@ impl Checker<'_> {
 
     /// A count in `[lo, hi]`.
     fn count(&mut self, key: &str, n: usize, lo: usize, hi: usize) {
+        self.ranges.push(KeyRange {
+            key: key.to_string(),
+            lo: (lo as f64, true),
+            hi: (hi as f64, true),
+            unit: String::new(),
+            integer: true,
+        });
         self.rule(key, n.to_string(), (lo..=hi).contains(&n), || {
             format!("must be in [{lo}, {hi}]")
         });
@@ -628,9 +663,28 @@ pub(crate) fn check(
     output: &OutputParams,
     provenance: &Provenance,
 ) -> Vec<RangeViolation> {
+    checker(pack, solver, output, provenance).out
+}
+
+/// The interval of every numeric key that [`check`] range-checks, in check order.
+pub fn ranges(
+    pack: &RingPackParams,
+    solver: &SolverParams,
+    output: &OutputParams,
+) -> Vec<KeyRange> {
+    checker(pack, solver, output, &Provenance::default()).ranges
+}
+
+fn checker<'a>(
+    pack: &RingPackParams,
+    solver: &SolverParams,
+    output: &OutputParams,
+    provenance: &'a Provenance,
+) -> Checker<'a> {
     let mut c = Checker {
         provenance,
         out: Vec::new(),
+        ranges: Vec::new(),
     };
     c.range("engine.bore_m", pack.bore_m, Open(0.02), Closed(1.0), "m");
     c.range(
@@ -657,5 +711,5 @@ pub(crate) fn check(
     }
     c.solver(solver);
     c.output(output);
-    c.out
+    c
 }

@@ -18,7 +18,9 @@
 //! effect at the next sample. Every other change is refused with a reason.
 
 pub mod core;
+pub mod log;
 pub mod outputs;
+pub mod params;
 pub mod settings;
 
 use std::collections::HashMap;
@@ -27,6 +29,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
+use ros2_client::log::LogLevel;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher};
@@ -442,6 +445,9 @@ impl Outputs {
     }
 }
 
+/// Largest reservoir height a run-time parameter change accepts, m.
+pub const RESERVOIR_MAX_M: f64 = 1e-3;
+
 /// The parameter validator: reservoir heights accept any finite double in [0, 1 mm]; every
 /// other parameter accepts only its initial value (so that declaring it succeeds) and refuses
 /// changes.
@@ -451,7 +457,11 @@ fn validator(
     move |name, value| {
         if core::parse_reservoir_name(name).is_some() {
             return match value {
-                ParameterValue::Double(v) if v.is_finite() && (0.0..=1e-3).contains(v) => Ok(()),
+                ParameterValue::Double(v)
+                    if v.is_finite() && (0.0..=RESERVOIR_MAX_M).contains(v) =>
+                {
+                    Ok(())
+                }
                 _ => Err(format!(
                     "{name} must be a double in [0, 1e-3] m, got {value:?}"
                 )),
@@ -465,6 +475,20 @@ fn validator(
             )),
             None => Err(format!("{name} is not a parameter of this node")),
         }
+    }
+}
+
+/// A diagnostic's header stamp: the stamp of the last processed sample, or the wall clock
+/// before the first (rclcpp's diagnostic updater stamps with the node clock).
+fn stamp_or_now(last_sample: Time) -> Time {
+    if last_sample == Time::default() {
+        let ns = now_ns();
+        Time {
+            sec: (ns / 1_000_000_000) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    } else {
+        last_sample
     }
 }
 
@@ -496,10 +520,26 @@ pub async fn run(
         }
     }
     let initial: HashMap<String, ParameterValue> = declared.iter().cloned().collect();
+    // The node serves its parameter services itself (params), with descriptors.
+    let validate_atomic = validator(initial.clone());
+    let mut described = declared.clone();
+    described.push(("use_sim_time".into(), ParameterValue::Boolean(false)));
+    let catalog = params::Catalog::new(&config, &described, |name| {
+        core::parse_reservoir_name(name).map(|_| params::Rule {
+            read_only: false,
+            range: Some(crate::io::config::KeyRange {
+                key: name.to_string(),
+                lo: (0.0, true),
+                hi: (RESERVOIR_MAX_M, true),
+                unit: "m".into(),
+                integer: false,
+            }),
+        })
+    });
     let (param_tx, mut param_rx) = tokio::sync::mpsc::unbounded_channel::<(String, f64)>();
     let mut options = NodeOptions::new()
-        .enable_rosout(false)
-        .start_parameter_services(true)
+        .enable_rosout(true)
+        .start_parameter_services(false)
         .parameter_validator(Box::new(validator(initial)))
         .parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
             if let (Some(_), ParameterValue::Double(v)) = (core::parse_reservoir_name(name), value)
@@ -516,6 +556,8 @@ pub async fn run(
         NodeName::new(resolver.namespace(), resolver.node_name()).map_err(dds("node name"))?;
     let mut node = ctx.new_node(node_name, options).map_err(dds("node"))?;
     let fqn = node.fully_qualified_name();
+    let services = params::Services::new(&mut node).map_err(NodeError::Dds)?;
+    let nlog = log::NodeLog::new(node.logging_handle(), &fqn);
 
     let qos = reliable_qos(settings.history_depth);
     let p_topic = node
@@ -556,6 +598,18 @@ pub async fn run(
     // The set action also ran for the declared (initial) values: drop those.
     while param_rx.try_recv().is_ok() {}
 
+    nlog.log(
+        LogLevel::Info,
+        &format!(
+            "{fqn}: {} parameters; inputs {} and {}",
+            described.len(),
+            resolver.resolve_topic(topics::CYLINDER_PRESSURE),
+            resolver.resolve_topic(topics::PISTON_KINEMATICS)
+        ),
+        file!(),
+        "run",
+        line!(),
+    );
     let mut p_stream = Box::pin(p_sub.async_stream());
     let mut k_stream = Box::pin(k_sub.async_stream());
     let mut heartbeat = tokio::time::interval(Duration::from_secs(1));
@@ -580,12 +634,18 @@ pub async fn run(
                 Some(Err(e)) => { eprintln!("ringpack-node: piston_kinematics receive: {e:?}"); Vec::new() }
                 None => break,
             },
+            request = services.next() => {
+                if let Err(e) = services.answer(&node, &catalog, &validate_atomic, request).await {
+                    nlog.log(LogLevel::Warn, &format!("parameter service: {e}"), file!(), "run", line!());
+                }
+                Vec::new()
+            },
             Some((name, v)) = param_rx.recv() => {
                 match core.set_reservoir(&name, v) {
                     Ok(true) => vec![Event::Diagnostic(Diagnostic {
                         level: DiagnosticStatus::OK,
                         reason: Reason::ParameterChange,
-                        stamp: last_stamp,
+                        stamp: stamp_or_now(last_stamp),
                         source: "parameter",
                         message: format!("{}: {name} = {v} m from the next sample on", Reason::ParameterChange.code()),
                         rejected: false,
@@ -606,7 +666,7 @@ pub async fn run(
                 };
                 let mut st = status(&d, &fqn);
                 st.values.retain(|kv| kv.key != "reason" && kv.key != "rejected");
-                let arr = DiagnosticArray { header: Header::new(last_stamp, ""), status: vec![st] };
+                let arr = DiagnosticArray { header: Header::new(stamp_or_now(last_stamp), ""), status: vec![st] };
                 let mut f = out.failures;
                 send_recorded(&out.diagnostics, topics::DIAGNOSTICS, arr, &mut f, &mut out.recording).await;
                 out.failures = f;
@@ -614,8 +674,20 @@ pub async fn run(
             }
         };
         for e in &events {
-            if let Event::Outputs(o) = e {
-                last_stamp = o.ring_states.header.stamp;
+            match e {
+                Event::Outputs(o) => last_stamp = o.ring_states.header.stamp,
+                // stderr has them already (Outputs::publish).
+                Event::Diagnostic(d) if d.level != DiagnosticStatus::OK => nlog.rosout(
+                    log::level_of_diagnostic(d.level),
+                    &d.message,
+                    file!(),
+                    "run",
+                    line!(),
+                ),
+                Event::Diagnostic(d) if d.reason == Reason::ParameterChange => {
+                    nlog.rosout(LogLevel::Info, &d.message, file!(), "run", line!())
+                }
+                Event::Diagnostic(_) => {}
             }
         }
         out.publish(events, &fqn).await;
