@@ -246,3 +246,87 @@ fn rclpy_parameter_client() {
         .as_str()
         .is_some_and(|s| s.contains("read-only")));
 }
+
+/// `launch-scripts/crank_piston.sh`: two crank trains of 5 kg m^2 at 1800 rpm, each with its
+/// own ringpack-node (namespaces `/a` and `/b`), two lockstep cycles at 5-degree steps; `/a`
+/// puts the node's ring friction into its torque balance, `/b` does not. The friction work
+/// of `/a` (the held friction torque over each step's crank angle) must be what its kinetic
+/// energy lost to friction (the discrete energy balance closes), agree with the node's own
+/// friction power integrated over time, and predict the speed difference of the two runs:
+/// J (omega_b^2 - omega_a^2) / 2 = -W_f - T_load (theta_b - theta_a), up to the gas work
+/// over the small angle difference (1 % of W_f here).
+#[test]
+fn crank_piston_friction_feedback() {
+    let Some(env) = ros2_env("crank_piston_friction_feedback") else {
+        return;
+    };
+    let dir = common::fresh_dir("ros2_crank_piston");
+    let table = dir.join("table");
+    let o = Command::new(common::RINGPACK)
+        .args(["simulate", "--cycles", "1", "--cells", "6", "--config"])
+        .arg(common::config_path())
+        .args(["-p", "output.output_interval_deg=1.0", "--out"])
+        .arg(&table)
+        .output()
+        .expect("ringpack simulate");
+    assert!(o.status.success(), "pressure table: {}", show(&o));
+    let script = common::repo_root().join("launch-scripts/crank_piston.sh");
+    let run = |ns: &str, extra: &str| {
+        format!(
+            "RINGPACK_CRANK_NETNS=inside RINGPACK_ROS2_ENV={env} PRESSURE_CSV={csv} OUT={out} \
+             RINGPACK_NS=/{ns} {script} 2 {extra} > {log} 2>&1",
+            env = sh_quote(&env),
+            csv = sh_quote(&table.join("timeseries.csv")),
+            out = sh_quote(&dir.join(ns)),
+            script = sh_quote(&script),
+            log = sh_quote(&dir.join(format!("{ns}.log"))),
+        )
+    };
+    let o = in_netns(&format!(
+        "{} &\na=$!\n{}\nb=$?\nwait $a\na=$?\necho \"a $a b $b\"\n[ $a = 0 ] && [ $b = 0 ]",
+        run("a", ""),
+        run("b", "-- --no-feedback")
+    ));
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
+    assert!(
+        o.status.success(),
+        "{}\na: {}\nb: {}",
+        show(&o),
+        read("a.log"),
+        read("b.log")
+    );
+    let summary = |ns: &str| -> serde_json::Value {
+        serde_json::from_str(read(&format!("{ns}/summary.json")).trim()).expect("summary")
+    };
+    let (a, b) = (summary("a"), summary("b"));
+    eprintln!("with friction feedback: {a}\nwithout: {b}");
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    assert_eq!(a["steps"], 288);
+    assert_eq!(a["feedback"], true);
+    assert_eq!(b["feedback"], false);
+    let wf = f(&a, "friction_work_j");
+    assert!(wf < 0.0, "friction must take energy out: {wf}");
+    // The discrete energy balance of the feedback run closes to round-off.
+    let balance = f(&a, "gas_work_j") + f(&a, "load_work_j") + wf;
+    let dke = f(&a, "kinetic_energy_change_j");
+    assert!(
+        (dke - balance).abs() <= 1e-9 * f(&a, "gas_work_j").abs(),
+        "kinetic energy change {dke} J, works {balance} J"
+    );
+    // The friction work from the torque balance is the node's friction power over time.
+    let node_e = f(&a, "node_friction_energy_j");
+    assert!(
+        ((node_e - wf) / wf).abs() < 0.01,
+        "friction work {wf} J from the torque, {node_e} J from ring_friction_power"
+    );
+    // The feedback slows the crank by what the friction work predicts.
+    let j = f(&a, "inertia_kg_m2");
+    let ke_diff = 0.5 * j * (f(&b, "omega_end").powi(2) - f(&a, "omega_end").powi(2));
+    let predicted = -wf - f(&a, "load_torque_nm") * (f(&b, "theta_end") - f(&a, "theta_end"));
+    assert!(f(&b, "omega_end") > f(&a, "omega_end"), "friction did not slow the crank");
+    assert!(
+        (ke_diff - predicted).abs() < 0.01 * wf.abs(),
+        "J (wb^2 - wa^2) / 2 = {ke_diff} J, predicted from the friction work {predicted} J \
+         (W_f = {wf} J)"
+    );
+}

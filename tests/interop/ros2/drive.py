@@ -100,7 +100,15 @@ def main():
     diags = []
     subs.append(node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, qos))
     logs = []
-    subs.append(node.create_subscription(Log, "/rosout", logs.append, qos))
+    # rcl's /rosout profile for readers: transient local, so a record logged before this
+    # reader matched (the node's start) still arrives.
+    rosout_qos = QoSProfile(
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1000,
+    )
+    subs.append(node.create_subscription(Log, "/rosout", logs.append, rosout_qos))
 
     def spin_until(cond, what):
         end = time.monotonic() + a.timeout
@@ -115,6 +123,9 @@ def main():
         and all(s.get_publisher_count() >= 1 for s in subs[: len(OUTPUTS)]),
         "ringpack-node's subscriptions and publishers to match",
     )
+    # The /diagnostics reader was created after the output readers: once the node's 1 Hz
+    # status reaches it, the node has matched them too, and no output of sample 0 is lost.
+    spin_until(lambda: diags, "ringpack-node's /diagnostics status")
     pressures = [deserialize_message(bytes.fromhex(h), rp.CylinderPressure) for h in ref["pressure"]]
     kinematics = [deserialize_message(bytes.fromhex(h), rp.PistonKinematics) for h in ref["kinematics"]]
     if len(pressures) != len(kinematics) or not pressures:
