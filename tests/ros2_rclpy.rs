@@ -323,7 +323,10 @@ fn crank_piston_friction_feedback() {
     let j = f(&a, "inertia_kg_m2");
     let ke_diff = 0.5 * j * (f(&b, "omega_end").powi(2) - f(&a, "omega_end").powi(2));
     let predicted = -wf - f(&a, "load_torque_nm") * (f(&b, "theta_end") - f(&a, "theta_end"));
-    assert!(f(&b, "omega_end") > f(&a, "omega_end"), "friction did not slow the crank");
+    assert!(
+        f(&b, "omega_end") > f(&a, "omega_end"),
+        "friction did not slow the crank"
+    );
     assert!(
         (ke_diff - predicted).abs() < 0.01 * wf.abs(),
         "J (wb^2 - wa^2) / 2 = {ke_diff} J, predicted from the friction work {predicted} J \
