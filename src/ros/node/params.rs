@@ -88,6 +88,18 @@ struct Row {
 fn config_rows(text: &str) -> Vec<Row> {
     let mut rows = Vec::new();
     for line in text.lines() {
+        // A key described in prose: "`ring_names`: list of ring names, ...".
+        if let Some((key, rest)) = line
+            .strip_prefix('`')
+            .and_then(|l| l.split_once("`: "))
+            .filter(|(k, _)| !k.contains(' '))
+        {
+            rows.push(Row {
+                pattern: key.to_string(),
+                description: rest.trim().to_string(),
+            });
+            continue;
+        }
         let cells: Vec<&str> = line.trim().trim_matches('|').split(" | ").collect();
         if !line.starts_with("| `") || cells.len() != 4 {
             continue;
@@ -152,7 +164,15 @@ fn describe_from(rows: &[Row], name: &str) -> Option<String> {
         if let Some((_, key)) = rest.split_once(SEPARATOR) {
             match key.strip_prefix("land_below.") {
                 Some(land_key) => candidates.push(format!("L.{land_key}")),
-                None => candidates.push(format!("R.{key}")),
+                None => {
+                    candidates.push(format!("R.{key}"));
+                    // `R.<cut>.length_m` for rings.<ring>.upper_id_cut.length_m and the like.
+                    if let Some((cut, leaf)) = key.split_once(SEPARATOR) {
+                        if cut.ends_with("_cut") {
+                            candidates.push(format!("R.<cut>.{leaf}"));
+                        }
+                    }
+                }
             }
         }
     }
@@ -512,6 +532,12 @@ mod tests {
         assert!(d.contains("(m)"), "{d}");
         let d = describe_from(&rows, "rings.top.land_below.height_m").unwrap();
         assert!(d.starts_with("axial height") && d.contains("(m)"), "{d}");
+        let d = describe_from(&rows, "rings.top.lower_od_cut.depth_m").unwrap();
+        assert!(
+            d.starts_with("extra axial clearance") && d.contains("(m)"),
+            "{d}"
+        );
+        assert!(describe_from(&rows, "ring_names").is_some());
         let d = describe_from(&rows, "cylinder_pressure.synthetic.wiebe_m").unwrap();
         assert!(d.starts_with("Wiebe"), "{d}");
         let rows = node_rows(ROS_REFERENCE);
