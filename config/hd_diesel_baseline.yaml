@@ -56,6 +56,9 @@ ringpack:
       vogel_a_pa_s: 7.06e-5      # fit above
       vogel_b_k: 1103.0          # fit above
       vogel_c_k: 160.0           # fit above (chosen, typical of mineral engine oils)
+      cavitation:
+        model: gas_release     # a separating film releases the air dissolved in the oil (docs/model.md, "Cavitation"); vacuum: the thesis' ~0 Pa absolute cavity
+        pressure_pa: 2.0e4     # release pressure 20 kPa absolute: gaseous cavities in submerged oil films measured at tens of kPa (Etsion & Ludwig, J. Lubr. Technol. 104, 1982; Dowson & Taylor, Annu. Rev. Fluid Mech. 11, 1979); capped by the flank's end pressures
 
     contact:
       roughness_m: 0.4e-6              # typical combined RMS roughness of a ring flank and a machined groove flank
@@ -73,11 +76,11 @@ ringpack:
 
     rings:
       top:
-        height_m: 3.0e-3             # typical HD keystone top ring height
+        height_m: 3.0e-3             # typical HD keystone top ring height (at mid-width; with the 7.5 deg keystone 2.4 mm at the ID, 3.6 mm at the OD); section 3.0 x 4.5 mm = 13.5 mm^2, 0.099 kg/m, 43 g for the 140 mm ring, as HD keystone top rings of this size
         width_m: 4.5e-3              # typical radial width for a 140 mm bore (about bore/31)
         groove_height_m: 3.16e-3     # 160 um axial clearance at mid-width; with the keystone below it is 168 um at the ID end and 154 um at the OD end of the flank, thesis 3.1.1: "about 170 um" and "about 150 um"
         groove_back_clearance_m: 0.5e-3   # typical radial clearance ring ID to groove root
-        density_kg_per_m3: 7300.0    # ductile cast iron
+        density_kg_per_m3: 7300.0    # ductile cast iron (keystone HD top rings: ductile iron or steel; iron's density sets the 43 g above)
         elastic_modulus_pa: 1.6e11   # ductile cast iron
         tension_n: 30.0              # typical tangential tension of an HD top ring
         gap_area_m2: 0.2e-6          # about end gap x 0.5 mm effective passage height
@@ -101,7 +104,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 10.0e-6
-        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
+        inner_reservoirs_follow_groove_oil: true # bounded groove: TID/BID follow the groove's oil (empty: dry, full: flooded, overflow to the land below); false: fixed, as in the thesis' runs (4.3)
         land_below:                  # second land
           radial_clearance_m: 0.35e-3  # typical: smaller than the top land, cooler
           height_m: 6.0e-3             # typical HD second land height
@@ -117,7 +120,7 @@ ringpack:
         tension_n: 25.0              # typical HD second ring tension
         gap_area_m2: 0.8e-6          # about end gap x 0.65 mm; design practice: the second-ring gap is 2-3x the top ring's, to vent the second land below the cylinder pressure after blowdown (a smaller gap lets the second land lift the top ring, see docs/validation notes)
         end_gap_m: 1.2e-3            # typical: wider than the top ring's to vent the second land
-        static_twist_rad: 0.0        # thesis gives none; untwisted
+        static_twist_rad: -6.0e-3    # negative static twist (0.34 deg, OD edge down): the negatively twisted scraper second ring of thesis 1.2, whose flutter (3.1.3, 3.2.3) releases the second-land gas; within the 0-1 deg of twisted compression rings
         keystone_angle_rad: 0.0      # rectangular ring
         groove_keystone_angle_rad: 0.0  # square groove
         groove_tilt_rad: 0.0         # thesis gives none
@@ -136,7 +139,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 10.0e-6
-        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
+        inner_reservoirs_follow_groove_oil: true # bounded groove: TID/BID follow the groove's oil (empty: dry, full: flooded, overflow to the land below); false: fixed, as in the thesis' runs (4.3)
         land_below:                  # third land
           radial_clearance_m: 0.30e-3  # typical
           height_m: 5.0e-3             # typical HD third land height
@@ -171,7 +174,7 @@ ringpack:
           tid_m: 5.0e-6
           bid_m: 5.0e-6
           bod_m: 5.0e-6
-        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
+        inner_reservoirs_follow_groove_oil: true # bounded groove: TID/BID follow the groove's oil (empty: dry, full: flooded, overflow to the land below); false: fixed, as in the thesis' runs (4.3)
         land_below:                  # skirt above the crankcase (only its clearance is used)
           radial_clearance_m: 0.05e-3  # typical hot-running skirt clearance
           height_m: 5.0e-3             # nominal; not used for the last land

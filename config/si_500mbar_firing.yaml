@@ -52,6 +52,9 @@ ringpack:
       vogel_a_pa_s: 7.06e-5      # fit, see hd_diesel_baseline.yaml
       vogel_b_k: 1103.0          # fit
       vogel_c_k: 160.0           # fit
+      cavitation:
+        model: gas_release     # a separating film releases the air dissolved in the oil (docs/model.md, "Cavitation"); vacuum: the thesis' ~0 Pa absolute cavity
+        pressure_pa: 2.0e4     # release pressure 20 kPa absolute: gaseous cavities in submerged oil films measured at tens of kPa (Etsion & Ludwig, J. Lubr. Technol. 104, 1982; Dowson & Taylor, Annu. Rev. Fluid Mech. 11, 1979); capped by the flank's end pressures
 
     contact:
       roughness_m: 0.4e-6              # typical combined RMS roughness of ring and groove flanks
@@ -71,7 +74,7 @@ ringpack:
       top:
         height_m: 1.2e-3             # typical modern SI top ring height (1.2 mm)
         width_m: 3.5e-3              # typical radial width for an 86.6 mm bore
-        groove_height_m: 1.24e-3     # 40 um axial clearance, typical; BOD1 = 40 um (Table 4-3) then fills the lower flank gap
+        groove_height_m: 1.28e-3     # 80 um axial clearance: the thesis' text needs more than its flooded 40 um reservoirs (4.1.1: with <10 um films "a large area for the top ring to lift"; 4.1.2: BID1 = BOD1 = 40 um only diminishes that space; 4.1.4: "the upper oil film thickness can surpass 40um and contact the upper flank" with the ring on its lower flank); 80 um is room for a 40 um film on each flank, at the top of the 40-80 um of production SI top grooves
         groove_back_clearance_m: 0.4e-3   # typical
         density_kg_per_m3: 7800.0    # steel (typical nitrided steel top ring)
         elastic_modulus_pa: 2.1e11   # steel
@@ -97,7 +100,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 40.0e-6
-        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
+        inner_reservoirs_follow_groove_oil: true # bounded groove: TID/BID follow the groove's oil (empty: dry, full: flooded, overflow to the land below); false: fixed, as in the thesis' runs (4.3)
         land_below:                  # second land
           radial_clearance_m: 0.30e-3  # typical
           height_m: 3.5e-3             # typical SI second land height
@@ -113,7 +116,7 @@ ringpack:
         tension_n: 7.0               # typical SI second ring tension
         gap_area_m2: 0.15e-6         # about end gap x 0.33 mm
         end_gap_m: 0.45e-3           # typical: wider than the top ring's to vent the second land
-        static_twist_rad: 0.0        # thesis 1.2 says Napier rings have a positive static twist but gives no value; 0 here
+        static_twist_rad: -6.0e-3    # thesis 1.2: SI second rings are Napier (positive static twist) or scraper rings (negative, "helps induce flutter", which releases the second-land gas); the scraper's negative twist chosen, -6 mrad (0.34 deg, OD edge down) as the HD second ring
         keystone_angle_rad: 0.0      # rectangular base shape (thesis 1.2, Fig. 1-3: typical SI second rings)
         groove_keystone_angle_rad: 0.0  # square groove
         groove_tilt_rad: 0.0         # thesis gives none
@@ -132,7 +135,7 @@ ringpack:
           tid_m: 10.0e-6
           bid_m: 10.0e-6
           bod_m: 10.0e-6
-        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
+        inner_reservoirs_follow_groove_oil: true # bounded groove: TID/BID follow the groove's oil (empty: dry, full: flooded, overflow to the land below); false: fixed, as in the thesis' runs (4.3)
         land_below:                  # third land
           radial_clearance_m: 0.25e-3  # typical
           height_m: 3.0e-3             # typical SI third land height
@@ -167,7 +170,7 @@ ringpack:
           tid_m: 5.0e-6
           bid_m: 5.0e-6
           bod_m: 5.0e-6
-        inner_reservoirs_follow_groove_oil: false # TID/BID fixed, as in the thesis' runs (4.3)
+        inner_reservoirs_follow_groove_oil: true # bounded groove: TID/BID follow the groove's oil (empty: dry, full: flooded, overflow to the land below); false: fixed, as in the thesis' runs (4.3)
         land_below:                  # skirt above the crankcase (only its clearance is used)
           radial_clearance_m: 0.03e-3  # typical hot-running skirt clearance of an aluminium SI piston
           height_m: 5.0e-3             # nominal; not used for the last land

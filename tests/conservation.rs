@@ -6,6 +6,7 @@ use std::path::Path;
 use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
 use ringpack::numerics::params::TimeScheme;
+use ringpack::physics::params::CavitationModel;
 use ringpack::physics::system::Observation;
 use ringpack::run::offline::input_sample;
 use ringpack::run::simulation::{Simulation, Totals};
@@ -35,23 +36,26 @@ fn inventories(obs: &Observation) -> (f64, f64) {
     (gas, oil)
 }
 
-/// Oil that entered the pack through the outer reservoirs (TOD and BOD of every ring),
-/// summed from the per-reservoir integrals, kg.
+/// Oil that entered the pack through its outer boundaries (TOD and BOD of every ring, less
+/// the bounded grooves' overflow to the lands below), summed from the per-reservoir and
+/// per-groove integrals, kg.
 fn outer_oil_in(t: &Totals) -> f64 {
-    t.reservoir_oil_kg.iter().map(|r| r[0] + r[3]).sum()
+    t.reservoir_oil_kg.iter().map(|r| r[0] + r[3]).sum::<f64>()
+        - t.groove_overflow_kg.iter().sum::<f64>()
 }
 
 /// Over one whole cycle (720 deg) of `config/hd_diesel_baseline.yaml` at 40 cells per
 /// flank, after a 90-deg warm-up:
 ///
-/// - gas: `M_gas(end) - M_gas(start) = integral (cylinder -> pack) dt - integral blowby dt`,
-///   with `M_gas` the gas in every unknown region (groove backs with their gas volume
+/// - gas: `M_gas(end) - M_gas(start) = integral (cylinder -> pack) dt - integral blowby dt
+///   + integral (gas released by cavitating films) dt`, with `M_gas` the gas in every unknown region (groove backs with their gas volume
 ///   reduced by the oil, lands) and in every flank clearance; the only outer gas
 ///   boundaries are the cylinder (ring 1's gap and upper flank OD face) and the crankcase
 ///   (last ring's gap and lower flank OD face);
-/// - oil: `M_oil(end) - M_oil(start) = integral (oil in at TOD and BOD of every ring) dt`,
-///   with `M_oil` the oil in the flank clearances and the groove backs (TID/BID flows are
-///   internal: each groove's oil changes by minus what its flanks took at TID and BID);
+/// - oil: `M_oil(end) - M_oil(start) = integral (oil in at TOD and BOD of every ring less
+///   the grooves' overflow) dt`, with `M_oil` the oil in the flank clearances and the
+///   groove backs (TID/BID flows are internal: each groove's oil changes by minus what its
+///   flanks took at TID and BID and what overflowed);
 ///
 /// each to a relative error below 1e-9 of the mean inventory. This holds to the Newton
 /// tolerance and round-off because every storage row is "storage now - storage before +
@@ -91,20 +95,51 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_fresh_jacobians() {
     conserves_over_a_cycle(|c| c.solver.jacobian_reuse = false);
 }
 
-/// The same balances with every ring's inner reservoirs (TID, BID) following its groove's
-/// oil inventory: the groove oil is then an unknown of its flanks' end faces too, and
-/// what the grooves give or take must still add up.
+/// The same balances with every ring's inner reservoirs (TID, BID) fixed, as in the
+/// thesis' runs (the example file's grooves are bounded: their inner reservoirs follow the
+/// groove oil, which is then an unknown of its flanks' end faces too), and with vacuum
+/// cavities (no gas release).
 #[test]
-fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_following_inner_reservoirs() {
+fn hd_baseline_conserves_gas_and_oil_over_a_cycle_with_fixed_inner_reservoirs() {
     conserves_over_a_cycle(|c| {
         for r in c.ring_pack.rings.iter_mut() {
             assert!(
-                !r.inner_reservoirs_follow_groove_oil,
+                r.inner_reservoirs_follow_groove_oil,
                 "the example file's setting"
             );
-            r.inner_reservoirs_follow_groove_oil = true;
+            r.inner_reservoirs_follow_groove_oil = false;
         }
+        c.ring_pack.oil.cavitation.model = CavitationModel::Vacuum;
     });
+}
+
+/// The balances on the flooded SI case (thesis Table 4-7: 40-40-40-40 um, IOFG1 90 %) with
+/// its bounded top groove: the groove overflows (at least 1 % of the oil that entered at
+/// TOD1 and BOD1 leaves as overflow, else the test would not exercise it) and the films
+/// release gas, and both balances still close; the top groove's fill stays within 0 ..= 1.
+#[test]
+fn si_flooded_bounded_groove_conserves_gas_and_oil_over_a_cycle() {
+    let (tot, fill_max) = conserves_case("config/si_500mbar_firing.yaml", |c| {
+        let top = &mut c.ring_pack.rings[0];
+        assert!(
+            top.inner_reservoirs_follow_groove_oil,
+            "the example file's setting"
+        );
+        top.reservoirs.tod_m = 40e-6;
+        top.reservoirs.tid_m = 40e-6;
+        top.reservoirs.bid_m = 40e-6;
+        top.reservoirs.bod_m = 40e-6;
+        top.initial_groove_oil_fill = 0.9;
+    });
+    let over = tot.groove_overflow_kg[0];
+    let fed = tot.reservoir_oil_kg[0][0].max(0.0) + tot.reservoir_oil_kg[0][3].max(0.0);
+    println!("top groove: overflow {over:.3e} kg, fed at TOD1 + BOD1 {fed:.3e} kg");
+    assert!(
+        over > 0.01 * fed && over > 0.0,
+        "overflow {over:e} of {fed:e}"
+    );
+    assert!(tot.gas_released_kg > 0.0, "no gas released");
+    assert!(fill_max[0] <= 1.0, "top groove fill {}", fill_max[0]);
 }
 
 /// The same balances with Newton's tolerance a hundred times tighter than the example
@@ -127,7 +162,21 @@ fn hd_baseline_conserves_gas_and_oil_over_a_cycle_at_a_tight_newton_tolerance() 
 /// Run the balances with the configuration as changed by `tweak`; the number of steps
 /// Newton failed on (halved).
 fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) -> u64 {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
+    let (_, _, rejected) = balances("config/hd_diesel_baseline.yaml", tweak);
+    rejected
+}
+
+/// [`balances`] of `file`: the totals of the balanced cycle and each groove's largest fill
+/// over it.
+fn conserves_case(file: &str, tweak: impl FnOnce(&mut Config)) -> (Totals, Vec<f64>) {
+    let (tot, fill, _) = balances(file, tweak);
+    (tot, fill)
+}
+
+/// Check the balances over one cycle of `file` changed by `tweak`: the totals over the
+/// cycle, each groove's largest fill over it, and the number of rejected steps.
+fn balances(file: &str, tweak: impl FnOnce(&mut Config)) -> (Totals, Vec<f64>, u64) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = CELLS;
     tweak(&mut cfg);
@@ -139,12 +188,18 @@ fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) -> u64 {
 
     let mut start: Option<(Observation, Totals)> = None;
     let mut last = None;
+    let mut fill_max = vec![f64::NEG_INFINITY; cfg.ring_pack.rings.len()];
     for k in 0..=warm + per_cycle {
         let adv = sim
             .advance_to(input_sample(&cycle, interval, k))
             .unwrap_or_else(|e| panic!("sample {k}: {e}"));
         if k == warm {
             start = Some((adv.observation.clone(), sim.totals.clone()));
+        }
+        if k >= warm {
+            for (m, r) in fill_max.iter_mut().zip(&adv.observation.rings) {
+                *m = m.max(r.groove_oil_fill);
+            }
         }
         last = Some(adv.observation);
     }
@@ -170,14 +225,16 @@ fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) -> u64 {
     // gas over the cycle
     let cyl_in = tot1.cylinder_outflow_kg - tot0.cylinder_outflow_kg;
     let blowby = tot1.blowby_kg - tot0.blowby_kg;
-    let gas_err = ((gas1 - gas0) - (cyl_in - blowby)).abs() / (0.5 * (gas0 + gas1));
+    let released = tot1.gas_released_kg - tot0.gas_released_kg;
+    let gas_err = ((gas1 - gas0) - (cyl_in - blowby + released)).abs() / (0.5 * (gas0 + gas1));
     // oil over the cycle
     let oil_err = ((oil1 - oil0) - oil_in).abs() / (0.5 * (oil0 + oil1));
     // per groove: its oil changes by minus what its flanks took at TID and BID
     let mut groove_err = 0.0f64;
     for (i, (r0, r1)) in obs0.rings.iter().zip(&obs1.rings).enumerate() {
         let taken = (tot1.reservoir_oil_kg[i][1] - tot0.reservoir_oil_kg[i][1])
-            + (tot1.reservoir_oil_kg[i][2] - tot0.reservoir_oil_kg[i][2]);
+            + (tot1.reservoir_oil_kg[i][2] - tot0.reservoir_oil_kg[i][2])
+            + (tot1.groove_overflow_kg[i] - tot0.groove_overflow_kg[i]);
         let e = ((r1.groove_oil_kg - r0.groove_oil_kg) + taken).abs()
             / (0.5 * (r0.groove_oil_kg + r1.groove_oil_kg));
         groove_err = groove_err.max(e);
@@ -187,7 +244,7 @@ fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) -> u64 {
     println!(
         "{:?}, cycle after {WARM_UP_DEG} deg warm-up, N = {CELLS}: gas inventory {gas0:.6e} -> \
          {gas1:.6e} kg, cylinder -> pack {cyl_in:.6e} kg, blowby {blowby:.6e} kg, \
-         rel error {gas_err:.3e}; oil {oil0:.6e} -> {oil1:.6e} kg, in at TOD/BOD \
+         released {released:.3e} kg, rel error {gas_err:.3e}; oil {oil0:.6e} -> {oil1:.6e} kg, in at TOD/BOD \
          {oil_in:.6e} kg, rel error {oil_err:.3e}; worst groove oil rel error \
          {groove_err:.3e}; since the first sample: gas {sim_gas:.3e}, oil {sim_oil:.3e}; \
          {} steps, {} rejected",
@@ -207,5 +264,5 @@ fn conserves_over_a_cycle(tweak: impl FnOnce(&mut Config)) -> u64 {
         sim_oil < TOLERANCE,
         "oil balance since start off by {sim_oil:e}"
     );
-    sim.stepper.stats.rejected
+    (tot1.since(&tot0), fill_max, sim.stepper.stats.rejected)
 }

@@ -116,6 +116,10 @@ pub fn hd_diesel_pack() -> RingPackParams {
             vogel_a_pa_s: 7.06e-5,
             vogel_b_k: 1103.0,
             vogel_c_k: 160.0,
+            cavitation: CavitationParams {
+                model: CavitationModel::GasRelease,
+                pressure_pa: 2.0e4,
+            },
         },
         contact: ContactParams {
             roughness_m: 0.4e-6,

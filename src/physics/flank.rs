@@ -432,6 +432,104 @@ pub struct CellRows<'a> {
     /// Weight of the fluxes in the step, s: the step length for backward Euler, `beta dt`
     /// for BDF2 (see [`crate::numerics::stepper`]).
     pub dt_s: f64,
+    /// Gas release of cavitating cells, if the films release gas ([`GasRelease`]).
+    pub release: Option<GasRelease>,
+}
+
+/// Relaxation time of the gas release of a cavitating film, s (closure): the time in which
+/// the release would fill a cell's whole clearance with gas at the release pressure's
+/// deficit. Far shorter than a step (1e-6 s against the 1e-5 s of a step at 0.25 deg and
+/// 3500 rpm), so that a cavity is held within a few per cent of the release pressure
+/// even when the ring leaves its film at `dh/dt / h` = 2e4 1/s (the deficit is
+/// `tau (dh/dt) / (h phi)` of the release pressure); the physical release time of
+/// dissolved air (bubble growth by diffusion, milliseconds) is not resolved.
+pub const GAS_RELEASE_TIME_S: f64 = 1e-6;
+
+/// Width of the pressure band below the release pressure in which the release sets in
+/// smoothly (C1), Pa (closure: far below any pressure difference that matters).
+pub const GAS_RELEASE_BAND_PA: f64 = 100.0;
+
+/// The release pressure of one flank's films at an evaluation: `p_rel = min(p_cav, p_id,
+/// p_od)` (a film never releases gas above the gas pressure at either of its ends: that
+/// would be a gas source in a film at ambient pressure, not a cavity), with its partials
+/// with respect to the two end pressures (1 for the one that sets it, else 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GasRelease {
+    /// Release pressure, Pa.
+    pub pressure_pa: f64,
+    /// `d p_rel / d p_id`.
+    pub d_id: f64,
+    /// `d p_rel / d p_od`.
+    pub d_od: f64,
+}
+
+impl GasRelease {
+    /// The release pressure for the configured `cavitation_pa` and the flank's end
+    /// pressures `p_id`, `p_od`.
+    pub fn new(cavitation_pa: f64, p_id: f64, p_od: f64) -> Self {
+        if cavitation_pa <= p_id && cavitation_pa <= p_od {
+            Self {
+                pressure_pa: cavitation_pa,
+                d_id: 0.0,
+                d_od: 0.0,
+            }
+        } else if p_id <= p_od {
+            Self {
+                pressure_pa: p_id,
+                d_id: 1.0,
+                d_od: 0.0,
+            }
+        } else {
+            Self {
+                pressure_pa: p_od,
+                d_id: 0.0,
+                d_od: 1.0,
+            }
+        }
+    }
+
+    /// Gas mass released per unit time and circumference by control volume `j` (width
+    /// `dx_m`, floored clearance `h_m`, pressure `p_pa`, oil fraction `phi`), kg/(m s):
+    /// `S = dx h phi s(p_rel - p) / (R T tau)` with `s` a smooth positive part over
+    /// [`GAS_RELEASE_BAND_PA`] and `tau` [`GAS_RELEASE_TIME_S`] (the dissolved gas comes
+    /// out of the oil, so the release is proportional to the oil in the cell; a dry cell
+    /// releases nothing). Returns `S` and its partials with respect to (p, phi, h, p_rel).
+    pub fn source(&self, dx_m: f64, h_m: f64, p_pa: f64, phi: f64, rt: f64) -> [f64; 5] {
+        let (d, dd) = smooth_release_deficit(self.pressure_pa - p_pa);
+        if d == 0.0 && dd == 0.0 {
+            return [0.0; 5];
+        }
+        let (oil, d_oil) = if phi <= 0.0 {
+            (0.0, 0.0)
+        } else if phi >= 1.0 {
+            (1.0, 0.0)
+        } else {
+            (phi, 1.0)
+        };
+        let k = dx_m / (rt * GAS_RELEASE_TIME_S);
+        let s = k * h_m * oil * d;
+        [
+            s,
+            -k * h_m * oil * dd,
+            k * h_m * d_oil * d,
+            k * oil * d,
+            k * h_m * oil * dd,
+        ]
+    }
+}
+
+/// Smooth positive part of a pressure deficit `x` over [`GAS_RELEASE_BAND_PA`]: 0 at and
+/// below 0, `x - band/2` at and above `band`, `x^2 / (2 band)` between (C1). Returns the
+/// value and its derivative.
+fn smooth_release_deficit(x: f64) -> (f64, f64) {
+    let b = GAS_RELEASE_BAND_PA;
+    if x >= b {
+        (x - 0.5 * b, 1.0)
+    } else if x > 0.0 {
+        (0.5 * x * x / b, x / b)
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 /// Storage of control volume `j` (width `dx_m`, floored clearance `h_m`, pressure `p_pa`,
@@ -518,6 +616,9 @@ impl CellRows<'_> {
             let (s_oil, s_gas) = cell_storage(dx, h, *pj, *phij, rt);
             row[1] = s_oil - hist[1] + dt * (fr.oil - fl.oil);
             row[0] = s_gas - hist[0] + dt * (fr.gas - fl.gas);
+            if let Some(rel) = &self.release {
+                row[0] -= dt * rel.source(dx, h, *pj, *phij, rt)[0];
+            }
         }
         if !jac.wants_jacobian() {
             return;
@@ -534,14 +635,18 @@ impl CellRows<'_> {
             let fl = &faces[j];
             let fr = &faces[j + 1];
             let (row_o, row_g) = (col_f, col_p);
+            // the gas row's release (subtracted): its partials join the storage's
+            let src = self
+                .release
+                .map_or([0.0; 5], |rel| rel.source(dx, h, pj, phij, rt));
             for (row, d, st_p, st_f, st_h) in [
                 (row_o, 0usize, 0.0, dx * h, dx * phij),
                 (
                     row_g,
                     1usize,
-                    dx * (1.0 - phij) * h / rt,
-                    -dx * h * pj / rt,
-                    dx * (1.0 - phij) * pj / rt,
+                    dx * (1.0 - phij) * h / rt - dt * src[1],
+                    -dx * h * pj / rt - dt * src[2],
+                    dx * (1.0 - phij) * pj / rt - dt * src[3],
                 ),
             ] {
                 let dl = if d == 0 { &fl.d_oil } else { &fl.d_gas };
@@ -568,6 +673,15 @@ impl CellRows<'_> {
                     jac.add(row, rf, dt * dr[slot::FR]);
                 } else if let Some(c) = cols.od_pressure {
                     jac.add(row, c, dt * dr[slot::PR]);
+                }
+                // the release pressure moves with the end regions' pressures
+                if let (1, Some(rel)) = (d, &self.release) {
+                    if let Some(c) = cols.id_pressure {
+                        jac.add(row, c, -dt * src[4] * rel.d_id);
+                    }
+                    if let Some(c) = cols.od_pressure {
+                        jac.add(row, c, -dt * src[4] * rel.d_od);
+                    }
                 }
                 // clearances of j-1, j, j+1 -> lift and twist
                 if let Some((z_col, a_col)) = cols.pose {
@@ -731,6 +845,7 @@ impl FlankProblem {
             },
             rt_j_per_kg: self.fluids.rt_j_per_kg,
             dt_s: self.dt_s,
+            release: None,
         };
         rows.assemble(y, &self.history, r, jac);
     }

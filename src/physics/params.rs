@@ -124,14 +124,18 @@ pub struct RingParams {
     pub initial_groove_oil_fill: f64,
     /// Boundary oil reservoir heights.
     pub reservoirs: Reservoirs,
-    /// Whether the inner reservoirs (TID and BID) follow the groove's oil inventory:
-    /// their heights are `reservoirs.tid_m` and `reservoirs.bid_m` times the inventory
-    /// over the initial one (`initial_groove_oil_fill`, which must then be above 0), so
-    /// that a groove that drains dries its inner reservoirs and stops feeding the flanks,
-    /// and one that fills feeds them more (thesis 4.3: "these parameters should increase
-    /// or decrease at the same rate"; the thesis' own runs keep them fixed). Optional,
-    /// false (fixed heights) if absent.
-    #[serde(default)]
+    /// Whether the inner reservoirs (TID and BID) follow the groove's oil inventory and
+    /// the groove's oil is bounded by its volume (`true`, the bounded-groove closure of
+    /// `docs/model.md`), or they keep their configured heights and the inventory is not
+    /// bounded (`false`, the thesis' runs, 4.3).
+    ///
+    /// Following, the heights are [`crate::physics::system::inner_reservoir_height`] of the
+    /// inventory: 0 when the groove is empty (smoothly, so that a draining groove stops
+    /// feeding its flanks before it is empty), the configured `reservoirs.tid_m` /
+    /// `reservoirs.bid_m` at the initial inventory (`initial_groove_oil_fill`, which must
+    /// then be above 0), and the groove's axial clearance (a flooded ring ID) when it is
+    /// full. Oil the flanks push into a full groove overflows to the land below
+    /// ([`crate::physics::system::groove_overflow`]), so the fill stays within 0 ..= 1.
     pub inner_reservoirs_follow_groove_oil: bool,
     /// The land below this ring (for the last ring: the skirt above the crankcase, of
     /// which only the clearance is used).
@@ -154,6 +158,30 @@ pub struct GasParams {
     pub sutherland_constant_k: f64,
 }
 
+/// What a flank's oil film does when its pressure falls below the gas it is saturated
+/// with (see [`CavitationParams`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CavitationModel {
+    /// Dissolved gas comes out of the oil: a film whose pressure falls below the release
+    /// pressure (`cavitation.pressure_pa`, at most the lower of the pressures at the flank's
+    /// two ends) releases gas into its cavity, holding the cavity near that pressure.
+    GasRelease,
+    /// No gas release: a separating full film that no gas reaches falls towards 0 Pa
+    /// absolute (the projection floor of Newton's iterates); the thesis' formulation.
+    Vacuum,
+}
+
+/// Cavitation of the flank oil films (closure; `docs/model.md`, "Cavitation").
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CavitationParams {
+    /// Gas release or vacuum cavities.
+    pub model: CavitationModel,
+    /// Release pressure of the dissolved gas, Pa (absolute; used by `gas_release`).
+    pub pressure_pa: f64,
+}
+
 /// Oil properties (incompressible, Vogel viscosity `mu = a exp(b / (T - c))`).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -166,6 +194,8 @@ pub struct OilParams {
     pub vogel_b_k: f64,
     /// Vogel coefficient `c`, K.
     pub vogel_c_k: f64,
+    /// Cavitation of the flank films.
+    pub cavitation: CavitationParams,
 }
 
 /// Ring/groove asperity contact (Greenwood-Tripp with the Hu et al. fit, eqs. 2.14-2.16):

@@ -206,6 +206,10 @@ mod tests {
             vogel_a_pa_s: 7.06e-5,
             vogel_b_k: 1103.0,
             vogel_c_k: 160.0,
+            cavitation: crate::physics::params::CavitationParams {
+                model: crate::physics::params::CavitationModel::Vacuum,
+                pressure_pa: 0.0,
+            },
         };
         let mu40 = oil_viscosity_pa_s(&oil, 313.15);
         let mu100 = oil_viscosity_pa_s(&oil, 373.15);

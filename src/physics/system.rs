@@ -15,11 +15,11 @@
 use super::assembly::{all_finite, Sink};
 use super::flank::{
     cell_storage, flank_storage_into, floored_clearances, gas_conductance, slot, smooth_floor,
-    CellRows, FlankBoundary, FlankColumns, FlankEval, FlankFluids, PHI_SLACK,
+    CellRows, FlankBoundary, FlankColumns, FlankEval, FlankFluids, GasRelease, PHI_SLACK,
 };
 use super::geometry::{land_volume_m3, RingGeometry};
 use super::layout::{Layout, Region, Side};
-use super::params::{Reservoirs, RingPackParams};
+use super::params::{CavitationModel, Reservoirs, RingPackParams};
 use super::props::{FlowWithPartials, Orifice};
 use super::ring::{ring_loads, RingInputs, RingLoads};
 
@@ -130,6 +130,78 @@ fn groove_oil_fill(groove_oil_kg: f64, full_kg: f64) -> f64 {
     }
 }
 
+/// Share of the groove-back volume over which a bounded groove's overflow sets in: the
+/// overflow is 0 up to `1 - GROOVE_OVERFLOW_BAND_FRACTION` of the volume and grows
+/// smoothly (C1) to `(V - V_b (1 - band)) / tau` (closure, see [`groove_overflow`]).
+pub const GROOVE_OVERFLOW_BAND_FRACTION: f64 = 0.02;
+
+/// Relaxation time of a bounded groove's overflow, s (closure): oil above the overflow
+/// onset leaves at that volume over this time. Short against a step (1e-5 s), so that a
+/// groove fed at 2e-4 m^3/s (the most the flooded SI cases' fixed reservoirs pushed
+/// through a flank) stays below 1 - 0.02 + 0.004 of a 1.35e-7 m^3 groove back.
+pub const GROOVE_OVERFLOW_TIME_S: f64 = 1e-6;
+
+/// The overflow of a bounded groove holding `oil_m3` in a groove back of `volume_m3`,
+/// m^3/s, and its derivative with respect to the oil, 1/s: 0 below `(1 - band) V`, then
+/// the smooth positive part (band `band V`, [`GROOVE_OVERFLOW_BAND_FRACTION`]) of the oil
+/// above that onset over [`GROOVE_OVERFLOW_TIME_S`].
+///
+/// Where it goes and why (closure): a full groove back has no room, so the oil the flanks
+/// push in must leave as fast as it comes. The groove back is closed by the groove root and
+/// the ring's ID; its only outlets are the two flank clearances, and the groove's gas (and
+/// the cylinder above) pushes it down, so it leaves through the lower flank, to the land
+/// below (thesis 3.2.2: "once the 2nd ring groove gets sufficient oil, it can also be pumped
+/// out through the lower flank"). The model does not route it through the lower flank's
+/// cells (which would make a ring seated on its lower flank a hydraulic lock): it leaves
+/// the pack at the land below as an outer-boundary flow, counted in the oil balance.
+pub fn groove_overflow(oil_m3: f64, volume_m3: f64) -> (f64, f64) {
+    let band = GROOVE_OVERFLOW_BAND_FRACTION * volume_m3;
+    let (over, d_over) = smooth_positive_part(oil_m3 - (volume_m3 - band), band);
+    (
+        over / GROOVE_OVERFLOW_TIME_S,
+        d_over / GROOVE_OVERFLOW_TIME_S,
+    )
+}
+
+/// The height of an inner reservoir (TID or BID) of a bounded groove, m, and its derivative
+/// with respect to the groove's oil, m^-2 (closure, `docs/model.md`): `configured_m` at
+/// the initial oil `initial_m3`, growing linearly from 0 at an empty groove to it, and
+/// from it to `flooded_m` (the groove's axial clearance: the ring's ID under oil) at a full
+/// groove back of `volume_m3`, constant above. The oil counts through the smooth positive
+/// part of [`DRY_GROOVE_BAND_FRACTION`] of the volume, so the height and its slope go to
+/// 0 together as the groove empties (a draining groove stops feeding its flanks before it
+/// is empty, and Newton sees no kink there).
+pub fn inner_reservoir_height(
+    configured_m: f64,
+    flooded_m: f64,
+    oil_m3: f64,
+    initial_m3: f64,
+    volume_m3: f64,
+) -> (f64, f64) {
+    let (v, dv) = smooth_positive_part(oil_m3, DRY_GROOVE_BAND_FRACTION * volume_m3);
+    let top = flooded_m.max(configured_m);
+    if v <= initial_m3 {
+        let k = configured_m / initial_m3;
+        (k * v, k * dv)
+    } else if v < volume_m3 {
+        let k = (top - configured_m) / (volume_m3 - initial_m3);
+        (configured_m + k * (v - initial_m3), k * dv)
+    } else {
+        (top, 0.0)
+    }
+}
+
+/// A bounded groove's constants ([`inner_reservoir_height`], [`groove_overflow`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BoundedGroove {
+    /// Initial oil, m^3 (where the inner reservoirs have their configured heights).
+    initial_m3: f64,
+    /// Groove-back volume, m^3.
+    volume_m3: f64,
+    /// Height of a flooded inner reservoir, m (the groove's axial clearance).
+    flooded_m: f64,
+}
+
 /// The ring pack: parameters, derived geometry and the layout. Reservoir heights can be
 /// changed between steps.
 #[derive(Debug, Clone)]
@@ -150,10 +222,9 @@ pub struct RingPack {
     pub scales: Scales,
     orifice: Orifice,
     circumference_m: f64,
-    /// Per ring, the groove oil inventory at which the inner reservoirs have their
-    /// configured heights, m^3, if they follow the inventory (see
-    /// [`RingPack::reservoir_pair`]).
-    inner_reservoir_reference_m3: Vec<Option<f64>>,
+    /// Per ring, the bounded groove's constants if its inner reservoirs follow its oil
+    /// (see [`RingPack::reservoir_pair`]).
+    bounded: Vec<Option<BoundedGroove>>,
 }
 
 /// Per-flank scratch of one evaluation.
@@ -165,6 +236,8 @@ struct RingScratch {
     /// Per flank (upper, lower), d(ID reservoir height)/d(groove oil) at the evaluated
     /// state, m^-2, if the inner reservoirs follow the groove's oil.
     id_reservoir_slope: [Option<f64>; 2],
+    /// Per flank (upper, lower), the release pressure of its films, if they release gas.
+    release: [Option<GasRelease>; 2],
 }
 
 impl RingScratch {
@@ -214,6 +287,12 @@ pub struct RingObservation {
     pub groove_oil_fill: f64,
     /// Rate of change of the groove oil, kg/s.
     pub groove_fill_rate_kg_per_s: f64,
+    /// Oil overflowing a full bounded groove to the land below, kg/s ([`groove_overflow`];
+    /// 0 for a ring with fixed inner reservoirs).
+    pub groove_overflow_kg_per_s: f64,
+    /// Gas released by the ring's cavitating flank films, kg/s (0 with
+    /// `oil.cavitation.model: vacuum`).
+    pub gas_released_kg_per_s: f64,
     /// Gas through the ring gap from the land above to the land below, kg/s.
     pub gap_flow_kg_per_s: f64,
     /// Gas from the land above into the upper flank (at its OD end), kg/s.
@@ -249,8 +328,13 @@ pub struct Observation {
     pub gas_inventory_kg: f64,
     /// Total oil inside the pack (clearances and groove backs), kg.
     pub oil_inventory_kg: f64,
-    /// Oil entering the pack through the outer reservoirs (TOD and BOD of every ring), kg/s.
+    /// Oil entering the pack through its outer boundaries, kg/s: through the outer
+    /// reservoirs (TOD and BOD of every ring) less the bounded grooves' overflow to the
+    /// lands below.
     pub oil_boundary_inflow_kg_per_s: f64,
+    /// Gas released by the cavitating flank films of every ring, kg/s (a gas source of the
+    /// balance: dissolved gas coming out of the oil, which the model does not track).
+    pub gas_released_kg_per_s: f64,
 }
 
 /// The state of one flank clearance, cell by cell (ID to OD), for output.
@@ -297,13 +381,20 @@ impl RingPack {
             }
         }
         let reservoirs = params.rings.iter().map(|r| r.reservoirs).collect();
-        let inner_reservoir_reference_m3 = params
+        let bounded = params
             .rings
             .iter()
             .zip(&rings)
             .map(|(r, g)| {
                 let v0 = g.initial_oil_volume_m3;
-                (r.inner_reservoirs_follow_groove_oil && v0 > 0.0).then_some(v0)
+                let v = g.groove_back_volume_m3;
+                (r.inner_reservoirs_follow_groove_oil && v0 > 0.0 && v > v0).then_some(
+                    BoundedGroove {
+                        initial_m3: v0,
+                        volume_m3: v,
+                        flooded_m: g.axial_clearance_m,
+                    },
+                )
             })
             .collect();
         let orifice = Orifice {
@@ -320,7 +411,7 @@ impl RingPack {
             scales: Scales::default(),
             orifice,
             circumference_m,
-            inner_reservoir_reference_m3,
+            bounded,
             params,
         }
     }
@@ -391,20 +482,42 @@ impl RingPack {
     /// Heights of the reservoirs at the (ID, OD) ends of one flank of ring `ring` with
     /// `oil_m3` in its groove, m, and, if the ring's inner reservoirs follow its groove's
     /// oil ([`crate::physics::params::RingParams::inner_reservoirs_follow_groove_oil`]),
-    /// the ID height's derivative with respect to that oil, m^-2: the configured height
-    /// times the inventory over the initial one, 0 for an inventory at or below 0. With
-    /// an initial inventory of 0 there is nothing to scale against, and the configured
-    /// heights hold (the configuration refuses that combination).
+    /// the ID height's derivative with respect to that oil, m^-2
+    /// ([`inner_reservoir_height`] of the configured height). With an initial inventory of
+    /// 0 (or a groove-back volume not above it) there is nothing to scale against, and the
+    /// configured heights hold (the configuration refuses that combination).
     fn reservoir_pair(&self, ring: usize, side: Side, oil_m3: f64) -> (f64, f64, Option<f64>) {
         let r = &self.reservoirs[ring];
         let (id, od) = match side {
             Side::Upper => (r.tid_m, r.tod_m),
             Side::Lower => (r.bid_m, r.bod_m),
         };
-        match self.inner_reservoir_reference_m3[ring] {
-            Some(v0) if oil_m3 > 0.0 => (id * (oil_m3 / v0), od, Some(id / v0)),
-            Some(_) => (0.0, od, Some(0.0)),
+        match self.bounded[ring] {
+            Some(b) => {
+                let (h, dh) =
+                    inner_reservoir_height(id, b.flooded_m, oil_m3, b.initial_m3, b.volume_m3);
+                (h, od, Some(dh))
+            }
             None => (id, od, None),
+        }
+    }
+
+    /// The overflow of ring `ring`'s groove holding `oil_m3` ([`groove_overflow`]), m^3/s,
+    /// and its derivative, 1/s; zero if the groove is not bounded.
+    fn overflow(&self, ring: usize, oil_m3: f64) -> (f64, f64) {
+        match self.bounded[ring] {
+            Some(b) => groove_overflow(oil_m3, b.volume_m3),
+            None => (0.0, 0.0),
+        }
+    }
+
+    /// The release pressure of a flank between the pressures `p_id` and `p_od`, if the
+    /// films release gas ([`crate::physics::params::CavitationModel::GasRelease`]).
+    fn gas_release(&self, p_id: f64, p_od: f64) -> Option<GasRelease> {
+        let c = &self.params.oil.cavitation;
+        match c.model {
+            CavitationModel::GasRelease => Some(GasRelease::new(c.pressure_pa, p_id, p_od)),
+            CavitationModel::Vacuum => None,
         }
     }
 
@@ -769,6 +882,7 @@ impl<'a> StepSystem<'a> {
                     reservoir_id_m: r_id,
                     reservoir_od_m: r_od,
                 };
+                sc.release[side.index()] = pack.gas_release(bc.p_id, bc.p_od);
                 let fe = match side {
                     Side::Upper => &mut sc.upper,
                     Side::Lower => &mut sc.lower,
@@ -823,16 +937,19 @@ impl<'a> StepSystem<'a> {
                     },
                     rt_j_per_kg: rt,
                     dt_s: dt,
+                    release: sc.release[side.index()],
                 };
                 rows.assemble(y, hist, r, jac);
             }
-            // ---- groove oil inventory (eqs. 2.20i-j): oil leaving the flanks at TID/BID
+            // ---- groove oil inventory (eqs. 2.20i-j): oil leaving the flanks at TID/BID,
+            // and a bounded groove's overflow to the land below
             let row = l.groove_oil(i);
             let f0u = &sc.upper.faces[0];
             let f0l = &sc.lower.faces[0];
-            r[row] = y[row] - hist[row] + dt * circ * (f0u.oil + f0l.oil);
+            let (over, d_over) = pack.overflow(i, y[row]);
+            r[row] = y[row] - hist[row] + dt * (circ * (f0u.oil + f0l.oil) + over);
             if want {
-                jac.add(row, row, 1.0);
+                jac.add(row, row, 1.0 + dt * d_over);
                 jac.add(
                     row,
                     groove_col,
@@ -1022,15 +1139,20 @@ impl<'a> StepSystem<'a> {
             let mut flank_oil = 0.0;
             let rt = pack.rt(g.groove_temperature_k);
             let mut contact = [false; 2];
+            let mut released = 0.0;
             for (si, side) in Side::BOTH.into_iter().enumerate() {
                 let f = g.flank(side);
                 let fe = sc.flank(side);
+                let release = sc.release[si];
                 for j in 0..f.cells() {
                     let ph = phi(side, j);
                     let p = y[l.cell_pressure(i, side, j)];
                     let (s_oil, s_gas) = cell_storage(f.dx_m, fe.h[j], p, ph, rt);
                     flank_gas += s_gas * circ;
                     flank_oil += s_oil * circ * rho;
+                    if let Some(rel) = &release {
+                        released += circ * rel.source(f.dx_m, fe.h[j], p, ph, rt)[0];
+                    }
                     if fe.h_raw[j] < 4.0 * pack.params.contact.roughness_m {
                         contact[si] = true;
                     }
@@ -1043,6 +1165,7 @@ impl<'a> StepSystem<'a> {
             let (res_bid, res_bod, _) = pack.reservoir_pair(i, Side::Lower, oil);
             let tid = rho * circ * up.faces[0].oil;
             let bid = rho * circ * lo.faces[0].oil;
+            let overflow = rho * pack.overflow(i, oil).0;
             let ro = RingObservation {
                 lift_m: z,
                 twist_rad: a,
@@ -1069,7 +1192,9 @@ impl<'a> StepSystem<'a> {
                 ],
                 groove_oil_kg: rho * oil,
                 groove_oil_fill: groove_oil_fill(rho * oil, rho * g.groove_back_volume_m3),
-                groove_fill_rate_kg_per_s: -(tid + bid),
+                groove_fill_rate_kg_per_s: -(tid + bid) - overflow,
+                groove_overflow_kg_per_s: overflow,
+                gas_released_kg_per_s: released,
                 gap_flow_kg_per_s: sc.gap.map_or(0.0, |f| f.mass_flow_kg_per_s),
                 upper_flank_in_kg_per_s: -circ * up.faces[nu].gas,
                 upper_flank_out_kg_per_s: -circ * up.faces[0].gas,
@@ -1081,8 +1206,10 @@ impl<'a> StepSystem<'a> {
             };
             obs.gas_inventory_kg += flank_gas;
             obs.oil_inventory_kg += flank_oil + ro.groove_oil_kg;
-            obs.oil_boundary_inflow_kg_per_s +=
-                ro.reservoir_oil_flow_kg_per_s[0] + ro.reservoir_oil_flow_kg_per_s[3];
+            obs.oil_boundary_inflow_kg_per_s += ro.reservoir_oil_flow_kg_per_s[0]
+                + ro.reservoir_oil_flow_kg_per_s[3]
+                - ro.groove_overflow_kg_per_s;
+            obs.gas_released_kg_per_s += ro.gas_released_kg_per_s;
             obs.rings.push(ro);
         }
         for k in 0..l.n_regions() {
@@ -1163,11 +1290,19 @@ mod tests {
                 // in the band where the gas volume's ceiling bends, and below zero
                 4 => DRY_GROOVE_BAND_FRACTION * v * (0.2 + 0.6 * rng.next()),
                 5 => -v * (0.5 + rng.next()),
+                // in a bounded groove's overflow band, and above it
+                6 => v * (1.0 - GROOVE_OVERFLOW_BAND_FRACTION * (0.2 + 0.6 * rng.next())),
+                7 => v * (1.0 + 0.1 * rng.next()),
                 _ => y[l.groove_oil(i)] * (0.5 + rng.next()),
             };
             for side in Side::BOTH {
                 for j in 0..l.cells {
-                    y[l.cell_pressure(i, side, j)] = 1.0e5 + 2.0e6 * rng.next();
+                    // modes 6 and 7: cavities below the 20 kPa release pressure
+                    y[l.cell_pressure(i, side, j)] = if mode >= 6 {
+                        1.0e3 + 3.0e4 * rng.next()
+                    } else {
+                        1.0e5 + 2.0e6 * rng.next()
+                    };
                     let phi = if mode == 2 && j > 0 && j + 1 < l.cells {
                         1.0 - 1e-4
                     } else {
@@ -1247,7 +1382,61 @@ mod tests {
     }
 
     #[test]
-    fn following_inner_reservoirs_scale_with_the_groove_oil() {
+    fn inner_reservoir_height_dries_smoothly_and_floods_a_full_groove() {
+        let (cfg, flood, v0, vb) = (10e-6, 160e-6, 0.1, 1.0);
+        let at = |v: f64| inner_reservoir_height(cfg, flood, v, v0, vb);
+        // the configured height at the initial oil, flooded at and above full
+        assert!((at(v0).0 - cfg).abs() < 1e-18);
+        assert_eq!(at(vb), (flood, 0.0));
+        assert_eq!(at(1.5 * vb), (flood, 0.0));
+        // dry at and below empty, value and slope going to 0 together (C1)
+        assert_eq!(at(0.0), (0.0, 0.0));
+        assert_eq!(at(-0.3), (0.0, 0.0));
+        let (h, dh) = at(1e-9 * DRY_GROOVE_BAND_FRACTION);
+        assert!(h < 1e-20 && dh < 1e-8 * cfg / v0, "{h} {dh}");
+        // monotone, slope as the difference quotient away from the corners
+        let mut last = 0.0;
+        for k in 1..400 {
+            let v = -0.1 + 1.3 * k as f64 / 400.0;
+            let (h, dh) = at(v);
+            assert!(h >= last && (0.0..=flood).contains(&h), "{v}: {h}");
+            last = h;
+            let e = 1e-7;
+            if (v - v0).abs() > 2.0 * e && (v - vb).abs() > 2.0 * e {
+                let fd = (at(v + e).0 - at(v - e).0) / (2.0 * e);
+                assert!((fd - dh).abs() <= 1e-6 * cfg / v0, "{v}: {dh} vs {fd}");
+            }
+        }
+        // a configured height above the flooded one is kept, not lowered
+        assert_eq!(
+            inner_reservoir_height(2.0 * flood, flood, vb, v0, vb).0,
+            2.0 * flood
+        );
+    }
+
+    #[test]
+    fn groove_overflow_starts_below_full_and_grows_smoothly() {
+        let vb = 2.0e-7;
+        let onset = (1.0 - GROOVE_OVERFLOW_BAND_FRACTION) * vb;
+        assert_eq!(groove_overflow(0.5 * vb, vb), (0.0, 0.0));
+        assert_eq!(groove_overflow(onset, vb), (0.0, 0.0));
+        let (q, dq) = groove_overflow(1.1 * vb, vb);
+        assert!((q - (1.1 * vb - onset) / GROOVE_OVERFLOW_TIME_S).abs() < 1e-9 * q);
+        assert_eq!(dq, 1.0 / GROOVE_OVERFLOW_TIME_S);
+        for k in 1..100 {
+            let v = onset + GROOVE_OVERFLOW_BAND_FRACTION * vb * 1.2 * k as f64 / 100.0;
+            let (q, dq) = groove_overflow(v, vb);
+            let e = 1e-6 * GROOVE_OVERFLOW_BAND_FRACTION * vb;
+            let fd = (groove_overflow(v + e, vb).0 - groove_overflow(v - e, vb).0) / (2.0 * e);
+            assert!(
+                q >= 0.0 && (fd - dq).abs() <= 1e-6 * (1.0 + dq.abs()),
+                "{v}: {dq} vs {fd}"
+            );
+        }
+    }
+
+    #[test]
+    fn following_inner_reservoirs_follow_the_groove_oil() {
         for follow in [false, true] {
             let mut params = hd_diesel_pack();
             params.rings[0].reservoirs = Reservoirs {
@@ -1267,17 +1456,29 @@ mod tests {
                 sys.observe(&y).rings[0].reservoir_m,
                 [1e-6, 2e-6, 3e-6, 4e-6]
             );
-            for (oil, factor) in [(0.5 * v0, 0.5), (3.0 * v0, 3.0), (-v0, 0.0)] {
+            let vb = pack.rings[0].groove_back_volume_m3;
+            let flood = pack.rings[0].axial_clearance_m;
+            // below the initial oil in proportion; a full groove floods both ID ends; an
+            // empty one dries them
+            let half = 0.5 * v0;
+            let (h_half, _) = inner_reservoir_height(2e-6, flood, half, v0, vb);
+            assert!((h_half - 1e-6).abs() < 1e-15, "{h_half}");
+            for (oil, tid, bid) in [
+                (half, 1e-6, 1.5e-6),
+                (vb, flood, flood),
+                (2.0 * vb, flood, flood),
+                (-v0, 0.0, 0.0),
+            ] {
                 y[l.groove_oil(0)] = oil;
                 let got = sys.observe(&y).rings[0].reservoir_m;
                 let want = if follow {
-                    [1e-6, 2e-6 * factor, 3e-6 * factor, 4e-6]
+                    [1e-6, tid, bid, 4e-6]
                 } else {
                     [1e-6, 2e-6, 3e-6, 4e-6]
                 };
                 for (g, w) in got.iter().zip(want) {
                     assert!(
-                        (g - w).abs() <= 1e-15 * w,
+                        (g - w).abs() <= 1e-12 * w,
                         "{follow} {oil}: {got:?} vs {want:?}"
                     );
                 }
@@ -1288,19 +1489,75 @@ mod tests {
     #[test]
     fn analytic_jacobian_matches_finite_differences() {
         // the inner reservoirs fixed, and following the groove oil (mode 4 puts the oil
-        // at 0.2-0.8 % of the groove, so that the reservoirs are thin next to the cells)
-        for follow in [false, true] {
+        // at 0.2-0.8 % of the groove, so that the reservoirs are thin next to the cells;
+        // modes 6 and 7 in and above the overflow band, with cavities below the release
+        // pressure); vacuum cavities, gas released at 20 kPa, and at 15 bar (where the
+        // flank's end pressures cap the release pressure)
+        for (follow, model, p_cav) in [
+            (false, CavitationModel::Vacuum, 2.0e4),
+            (true, CavitationModel::Vacuum, 2.0e4),
+            (false, CavitationModel::GasRelease, 2.0e4),
+            (true, CavitationModel::GasRelease, 2.0e4),
+            (true, CavitationModel::GasRelease, 1.5e6),
+        ] {
             let mut params = hd_diesel_pack();
             for r in params.rings.iter_mut() {
                 r.inner_reservoirs_follow_groove_oil = follow;
             }
+            params.oil.cavitation.model = model;
+            params.oil.cavitation.pressure_pa = p_cav;
             check_jacobian(&RingPack::new(params, 6));
         }
     }
 
+    #[test]
+    fn released_gas_is_what_the_gas_rows_gain() {
+        // one step from a state of cavities below the release pressure: the observed
+        // release is dt-weighted into the gas rows exactly, so that the gas balance closes
+        let pack = RingPack::new(hd_diesel_pack(), 6);
+        let y = state(&pack, 6, 3);
+        let obs = StepSystem::new(&pack, &y, 1e-5, bc()).observe(&y);
+        assert!(obs.gas_released_kg_per_s > 0.0);
+        let mut params = hd_diesel_pack();
+        params.oil.cavitation.model = CavitationModel::Vacuum;
+        let vacuum = RingPack::new(params, 6);
+        let (n, dt) = (pack.len(), 1e-5);
+        let (mut r1, mut r0) = (vec![0.0; n], vec![0.0; n]);
+        StepSystem::new(&pack, &y, dt, bc())
+            .eval(&y, &mut r1, &mut NoJacobian)
+            .unwrap();
+        StepSystem::new(&vacuum, &y, dt, bc())
+            .eval(&y, &mut r0, &mut NoJacobian)
+            .unwrap();
+        let l = &pack.layout;
+        let mut gained = 0.0;
+        for i in 0..l.n_rings {
+            for side in Side::BOTH {
+                for j in 0..l.cells {
+                    let row = l.cell_pressure(i, side, j);
+                    gained += (r0[row] - r1[row]) * pack.circumference_m();
+                }
+            }
+        }
+        let want = dt * obs.gas_released_kg_per_s;
+        assert!(
+            (gained - want).abs() <= 1e-9 * want,
+            "{gained:e} vs {want:e}"
+        );
+        // a dry cell releases nothing, whatever its pressure
+        let rel = GasRelease::new(2.0e4, 1e5, 1e5);
+        assert_eq!(rel.source(1e-4, 1e-5, 1e3, 0.0, 1e5)[0], 0.0);
+        assert!(rel.source(1e-4, 1e-5, 1e3, 0.5, 1e5)[0] > 0.0);
+        // nor a film above the release pressure, nor one whose ends are below it
+        assert_eq!(rel.source(1e-4, 1e-5, 2.0e4, 0.5, 1e5)[0], 0.0);
+        let low = GasRelease::new(2.0e4, 1.0e4, 1.5e4);
+        assert_eq!(low.pressure_pa, 1.0e4);
+        assert_eq!(low.source(1e-4, 1e-5, 1.0e4, 1.0, 1e5)[0], 0.0);
+    }
+
     fn check_jacobian(pack: &RingPack) {
         let n = pack.len();
-        for mode in 0..6 {
+        for mode in 0..8 {
             let prev = state(pack, mode, 7 + mode as u64);
             let y = state(pack, mode, 100 + mode as u64);
             let dt = 2e-5;

@@ -75,14 +75,20 @@ pub struct Totals {
     pub reverse_flow_kg: f64,
     /// Net gas from the cylinder into the pack, kg.
     pub cylinder_outflow_kg: f64,
-    /// Net oil into the pack through the outer reservoirs, kg.
+    /// Net oil into the pack through its outer boundaries (the outer reservoirs less the
+    /// bounded grooves' overflow), kg.
     pub oil_boundary_inflow_kg: f64,
+    /// Oil overflowing each ring's full bounded groove to the land below, kg.
+    pub groove_overflow_kg: Vec<f64>,
+    /// Gas released by the cavitating flank films, kg.
+    pub gas_released_kg: f64,
 }
 
 impl Totals {
     fn new(n_rings: usize) -> Self {
         Self {
             reservoir_oil_kg: vec![[0.0; 4]; n_rings],
+            groove_overflow_kg: vec![0.0; n_rings],
             ..Default::default()
         }
     }
@@ -140,6 +146,26 @@ impl Totals {
             obs.oil_boundary_inflow_kg_per_s,
             start.oil_boundary_inflow_kg_per_s,
         );
+        for (((a, o), r), r0) in self
+            .groove_overflow_kg
+            .iter_mut()
+            .zip(older.groove_overflow_kg.iter_mut())
+            .zip(&obs.rings)
+            .zip(&start.rings)
+        {
+            w.accumulate(
+                a,
+                o,
+                r.groove_overflow_kg_per_s,
+                r0.groove_overflow_kg_per_s,
+            );
+        }
+        w.accumulate(
+            &mut self.gas_released_kg,
+            &mut older.gas_released_kg,
+            obs.gas_released_kg_per_s,
+            start.gas_released_kg_per_s,
+        );
     }
 
     /// `self - base`, field by field: the flow integrals between two snapshots.
@@ -155,6 +181,13 @@ impl Totals {
             reverse_flow_kg: self.reverse_flow_kg - base.reverse_flow_kg,
             cylinder_outflow_kg: self.cylinder_outflow_kg - base.cylinder_outflow_kg,
             oil_boundary_inflow_kg: self.oil_boundary_inflow_kg - base.oil_boundary_inflow_kg,
+            groove_overflow_kg: self
+                .groove_overflow_kg
+                .iter()
+                .zip(&base.groove_overflow_kg)
+                .map(|(a, b)| a - b)
+                .collect(),
+            gas_released_kg: self.gas_released_kg - base.gas_released_kg,
         }
     }
 }
@@ -402,11 +435,12 @@ impl Simulation {
     }
 
     /// Relative error of the gas mass balance since the first sample: change of inventory
-    /// minus what crossed the outer boundaries, over the larger of the mean inventory and
-    /// the boundary throughput.
+    /// minus what crossed the outer boundaries and what the cavitating films released,
+    /// over the larger of the mean inventory and the boundary throughput.
     pub fn gas_balance_rel_error(&self, now: &Observation) -> f64 {
         let lhs = now.gas_inventory_kg - self.initial_gas_kg;
-        let rhs = self.totals.cylinder_outflow_kg - self.totals.blowby_kg;
+        let rhs =
+            self.totals.cylinder_outflow_kg - self.totals.blowby_kg + self.totals.gas_released_kg;
         let scale =
             (0.5 * (now.gas_inventory_kg + self.initial_gas_kg)).max(self.totals.blowby_kg.abs());
         (lhs - rhs).abs() / scale

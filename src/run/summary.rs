@@ -41,10 +41,18 @@ pub fn groove_oil_excursion_cause(ring: &str, fill: f64, following: bool) -> Opt
             "its TID/BID reservoirs gave the flanks more oil than the groove held{hint}"
         ))
     } else if fill > 1.0 {
-        Some(format!(
-            "the model keeps the excess in the groove, whose gas keeps {} % of the volume",
-            MIN_GAS_VOLUME_FRACTION * 100.0
-        ))
+        let hint = if following {
+            "its overflow to the land below did not keep up with what the flanks pushed in"
+                .to_string()
+        } else {
+            format!(
+                "fixed reservoirs, the thesis' assumption, keep the excess in the groove, \
+                 whose gas keeps {} % of the volume (rings.{ring}.\
+                 inner_reservoirs_follow_groove_oil: true bounds it)",
+                MIN_GAS_VOLUME_FRACTION * 100.0
+            )
+        };
+        Some(hint)
     } else {
         None
     }
@@ -430,7 +438,10 @@ mod tests {
         let following = groove_oil_excursion_cause("top", -0.1, true).expect("below 0");
         assert!(!following.contains("inner_reservoirs_follow_groove_oil"));
         let above = groove_oil_excursion_cause("top", 1.2, false).expect("above");
-        assert!(above.starts_with("the model keeps the excess in the groove"));
+        assert!(above.starts_with("fixed reservoirs, the thesis' assumption, keep the excess"));
+        assert!(above.contains("rings.top.inner_reservoirs_follow_groove_oil: true"));
+        let bounded = groove_oil_excursion_cause("top", 1.2, true).expect("above");
+        assert!(bounded.starts_with("its overflow to the land below did not keep up"));
     }
 
     #[test]

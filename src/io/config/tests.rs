@@ -315,19 +315,16 @@ fn missing_ros_parameters_and_unreadable_files() {
 
 #[test]
 fn following_inner_reservoirs_need_an_initial_groove_oil() {
-    // absent: fixed reservoirs, as in the thesis' runs
-    let text = edited("        inner_reservoirs_follow_groove_oil: false", "");
-    let c = Config::from_yaml_str(&text, ORIGIN).unwrap();
-    assert!(!c.ring_pack.rings[0].inner_reservoirs_follow_groove_oil);
+    // the key is required (no serde default)
+    let text = edited("        inner_reservoirs_follow_groove_oil: true", "");
+    let e = Config::from_yaml_str(&text, ORIGIN)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("inner_reservoirs_follow_groove_oil"), "{e}");
     // following from an empty groove: nothing to scale the heights against
     let text = edited(
-        "inner_reservoirs_follow_groove_oil: false",
-        "inner_reservoirs_follow_groove_oil: true",
-    )
-    .replacen(
         "initial_groove_oil_fill: 0.1",
         "initial_groove_oil_fill: 0.0",
-        1,
     );
     let Err(ConfigError::OutOfRange(v)) = Config::from_yaml_str(&text, ORIGIN) else {
         panic!("expected a range error");
@@ -339,11 +336,41 @@ fn following_inner_reservoirs_need_an_initial_groove_oil() {
         msg.contains("must be above 0 with rings.top.inner_reservoirs_follow_groove_oil: true"),
         "{msg}"
     );
-    // with some oil it loads
+    // fixed reservoirs (the thesis' runs) from an empty groove load
     let text = edited(
-        "inner_reservoirs_follow_groove_oil: false",
         "inner_reservoirs_follow_groove_oil: true",
+        "inner_reservoirs_follow_groove_oil: false",
+    )
+    .replacen(
+        "initial_groove_oil_fill: 0.1",
+        "initial_groove_oil_fill: 0.0",
+        1,
     );
     let c = Config::from_yaml_str(&text, ORIGIN).unwrap();
-    assert!(c.ring_pack.rings[0].inner_reservoirs_follow_groove_oil);
+    assert!(!c.ring_pack.rings[0].inner_reservoirs_follow_groove_oil);
+}
+
+#[test]
+fn cavitation_model_and_pressure_are_checked() {
+    let c = Config::from_yaml_str(&edited("", ""), ORIGIN).unwrap();
+    assert_eq!(
+        c.ring_pack.oil.cavitation.model,
+        crate::physics::params::CavitationModel::GasRelease
+    );
+    let text = edited("model: gas_release", "model: vacuum");
+    let c = Config::from_yaml_str(&text, ORIGIN).unwrap();
+    assert_eq!(
+        c.ring_pack.oil.cavitation.model,
+        crate::physics::params::CavitationModel::Vacuum
+    );
+    let text = edited("model: gas_release", "model: vapour");
+    let e = Config::from_yaml_str(&text, ORIGIN)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("oil.cavitation.model"), "{e}");
+    let text = edited("pressure_pa: 2.0e4", "pressure_pa: -1.0");
+    let Err(ConfigError::OutOfRange(v)) = Config::from_yaml_str(&text, ORIGIN) else {
+        panic!("expected a range error");
+    };
+    assert_eq!(v[0].key, "oil.cavitation.pressure_pa");
 }

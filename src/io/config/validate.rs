@@ -199,6 +199,15 @@ impl Checker<'_> {
         );
         self.range("oil.vogel_b_k", o.vogel_b_k, Open(0.0), Closed(1e4), "K");
         self.range("oil.vogel_c_k", o.vogel_c_k, Closed(0.0), Open(300.0), "K");
+        // a release pressure above 10 bar would release gas in films at ordinary land
+        // pressures; it is capped by the flank's end pressures anyway
+        self.range(
+            "oil.cavitation.pressure_pa",
+            o.cavitation.pressure_pa,
+            Closed(0.0),
+            Closed(1e6),
+            "Pa",
+        );
     }
 
     fn contact(&mut self, c: &ContactParams) {
