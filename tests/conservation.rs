@@ -47,9 +47,9 @@ fn outer_oil_in(t: &Totals) -> f64 {
 /// Over one whole cycle (720 deg) of `config/hd_diesel_baseline.yaml` at 40 cells per
 /// flank, after a 90-deg warm-up:
 ///
-/// - gas: `M_gas(end) - M_gas(start) = integral (cylinder -> pack) dt - integral blowby dt
-///   + integral (gas released by cavitating films) dt`, with `M_gas` the gas in every unknown region (groove backs with their gas volume
-///   reduced by the oil, lands) and in every flank clearance; the only outer gas
+/// - gas: `M_gas(end) - M_gas(start) = integral (cylinder -> pack - blowby + gas released
+///   by cavitating films) dt`, with `M_gas` the gas in every unknown region (groove backs
+///   with their gas volume reduced by the oil, lands) and in every flank clearance; the only outer gas
 ///   boundaries are the cylinder (ring 1's gap and upper flank OD face) and the crankcase
 ///   (last ring's gap and lower flank OD face);
 /// - oil: `M_oil(end) - M_oil(start) = integral (oil in at TOD and BOD of every ring less
