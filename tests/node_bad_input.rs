@@ -441,7 +441,14 @@ fn groove_oil_leaving_its_volume_is_one_warning_and_the_samples_go_on() {
 
     // a top groove started at 99 % goes above 100 % once in the first cycle (at 255 deg,
     // `ringpack simulate` at 6 cells) and stays above: one warning, no return
-    let mut rig = Rig::with(&[("rings.top.initial_groove_oil_fill", Value::from(0.99))]);
+    // (with the thesis' fixed inner reservoirs: the example files bound their grooves)
+    let mut rig = Rig::with(&[
+        (
+            "rings.top.inner_reservoirs_follow_groove_oil",
+            Value::from(false),
+        ),
+        ("rings.top.initial_groove_oil_fill", Value::from(0.99)),
+    ]);
     let ev = one_cycle(&mut rig);
     let d = groove_oil(&ev);
     assert_eq!(d.len(), 1, "{d:#?}");
@@ -458,6 +465,10 @@ fn groove_oil_leaving_its_volume_is_one_warning_and_the_samples_go_on() {
 
     // an empty top groove with fixed 40 um TID/BID reservoirs goes below 0 at once
     let mut rig = Rig::with(&[
+        (
+            "rings.top.inner_reservoirs_follow_groove_oil",
+            Value::from(false),
+        ),
         ("rings.top.initial_groove_oil_fill", Value::from(0.0)),
         ("rings.top.reservoirs.tid_m", Value::from(40e-6)),
         ("rings.top.reservoirs.bid_m", Value::from(40e-6)),

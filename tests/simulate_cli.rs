@@ -201,13 +201,21 @@ fn simulate_writes_timeseries_profiles_and_summary() {
     }
 }
 
-/// A top groove started at 99 % of its volume takes in more than it holds within the
-/// cycle (the baseline's grooves gain 1-2 points a cycle): the summary gives each groove's
-/// oil range and warns for that groove only; likewise for one whose inventory goes below 0.
+/// With the thesis' fixed inner reservoirs (the example files bound their grooves), a top
+/// groove started at 99 % of its volume takes in more than it holds within the cycle (the
+/// baseline's grooves gain 1-2 points a cycle): the summary gives each groove's oil range
+/// and warns for that groove only; likewise for one whose inventory goes below 0.
 #[test]
 fn overfilled_and_dry_grooves_are_warned_about() {
     let out = fresh_dir("simulate_overfilled");
-    let run = simulate_hd("6", &out, &["rings.top.initial_groove_oil_fill=0.99"]);
+    let run = simulate_hd(
+        "6",
+        &out,
+        &[
+            "rings.top.initial_groove_oil_fill=0.99",
+            "rings.top.inner_reservoirs_follow_groove_oil=false",
+        ],
+    );
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}");
     assert!(
@@ -250,6 +258,7 @@ fn overfilled_and_dry_grooves_are_warned_about() {
             "rings.top.initial_groove_oil_fill=0.0",
             "rings.top.reservoirs.tid_m=40e-6",
             "rings.top.reservoirs.bid_m=40e-6",
+            "rings.top.inner_reservoirs_follow_groove_oil=false",
         ],
     );
     let stdout = String::from_utf8_lossy(&run.stdout);

@@ -155,12 +155,12 @@ fn transient_writes_groove_filling_and_pictures_by_cycle() {
 }
 
 /// `-p` reaches every case: the 110 mbar transient with the top ring's inner reservoirs
-/// following its groove oil, whose TID and BID heights then move with the fill (5 µm at
-/// the configured 10 %).
+/// fixed (the thesis' runs; the example files let them follow the groove oil), whose TID
+/// and BID heights then stay at the configured 5 µm while the fill moves.
 #[test]
 fn overrides_apply_to_every_case() {
     let out = fresh_dir("study_override");
-    let key = "rings.top.inner_reservoirs_follow_groove_oil=true";
+    let key = "rings.top.inner_reservoirs_follow_groove_oil=false";
     let run = study(
         &[
             "transient-110mbar",
@@ -187,7 +187,7 @@ fn overrides_apply_to_every_case() {
     let moved = fill.iter().any(|f| (f - 0.1).abs() > 1e-3);
     assert!(moved, "the groove oil changes over a cycle");
     for k in 0..fill.len() {
-        let want = 5e-6 * fill[k].max(0.0) / 0.1;
+        let want = 5e-6;
         assert!(
             (tid[k] - want).abs() <= 1e-9 * 5e-6,
             "{k}: {} vs {want}",
