@@ -25,6 +25,9 @@
 //! cell from the end cell's centre (`d = dx/2`); the ghost's oil fraction is
 //! `min(1, h_res / h_end)` (eqs. 2.33-2.36), and its clearance is the end cell's.
 //!
+//! Cavitation (closure): with `oil.cavitation.model: gas_release` each cell's gas row also
+//! gains the gas its oil releases below the release pressure ([`GasRelease::source`]).
+//!
 //! [`FlankEval`] computes clearances and face fluxes; [`CellRows`] turns them into the
 //! cells' residual rows and Jacobian entries (for the coupled system and for
 //! [`FlankProblem`], one flank with prescribed ends and clearance, used by the
