@@ -20,9 +20,58 @@ ringpack:
       pin_offset_m: 0.0      # typical: no pin offset on HD diesel pistons
       speed_rpm: 1800.0      # thesis 3.1: 1800 rpm / full load
     cylinder_pressure:
-      source: synthetic      # the thesis uses a measured trace (Fig. 3-1), which is not published as data
+      source: model          # 0-D cylinder model (docs/cylinder.md); the thesis' measured trace (Fig. 3-1) is not published as data
       csv_path: ""           # columns crank_angle_deg,pressure_pa (used when source is csv)
-      synthetic:
+      model:
+        mode: firing                 # thesis 3.1: full load, firing
+        compression_ratio: 17.0      # typical HD DI diesel, 16-18 (Heywood 1988, ch. 1 and 10)
+        gas:
+          gas_constant_j_per_kg_k: 287.0    # air (Heywood 1988, App. D); lean/stoichiometric products differ by < 2 %
+          cv_300k_j_per_kg_k: 718.0         # air at 300 K: c_p 1005 - R 287 (ideal-gas tables, Heywood App. D)
+          cv_slope_j_per_kg_k2: 0.19        # linear fit to air's c_v: 718 at 300 K, 855 at 1000 K, 946 at 1500 K (ideal-gas tables); gamma 1.40 cold, 1.28 at 2000 K
+        intake:
+          pressure_pa: 2.8e5         # typical turbocharged HD diesel boost at full load, ~2.8 bar abs (as the synthetic block)
+          temperature_k: 320.0       # charge-air-cooled intake manifold, ~45 C (typical aftercooler outlet)
+          opening_deg: 705.0         # IVO 15 deg BTDC (gas-exchange TDC = 720), at 1 mm lift: typical HD diesel cam (small overlap, piston close to the head)
+          closing_deg: 215.0         # IVC 35 deg ABDC at 1 mm lift: typical HD diesel (Heywood 1988, sec. 6.3: intake closes 30-60 deg ABDC)
+          timing_lift_m: 1.0e-3      # timings quoted at 1 mm lift (the usual convention for published cam timings)
+          max_lift_m: 0.0113         # l/d = 0.25, where the curtain area reaches the seat area (Heywood 1988, sec. 6.3)
+          diameter_m: 0.045          # 4 valves: intake about 0.32 bore (140 mm) on a flat HD head
+          count: 2                   # 4-valve HD head
+          discharge_coefficient: 0.6 # typical poppet-valve C_d on the curtain area (Heywood 1988, sec. 6.3: 0.55-0.7)
+        exhaust:
+          pressure_pa: 2.5e5         # typical: turbine inlet a little below boost (as the synthetic block)
+          temperature_k: 850.0       # typical full-load turbine-inlet temperature, 550-600 C; only gas flowing back in has it
+          opening_deg: 490.0         # EVO 130 deg ATDC (50 deg BBDC) at 1 mm lift: typical HD diesel (Heywood 1988, sec. 6.3: 40-60 deg BBDC)
+          closing_deg: 15.0          # EVC 15 deg ATDC (gas-exchange TDC) at 1 mm lift: typical HD diesel
+          timing_lift_m: 1.0e-3      # as the intake
+          max_lift_m: 0.0105         # l/d = 0.25, as the intake
+          diameter_m: 0.042          # exhaust about 0.30 bore, smaller than the intake (usual practice)
+          count: 2                   # 4-valve HD head
+          discharge_coefficient: 0.6 # as the intake
+        fuel:
+          metering: mass                       # diesel: the injected quantity
+          mass_per_cycle_kg: 2.9e-4            # full load: 20 bar BMEP x 2.6 L at 200 g/kWh (typical HD diesel full load: BMEP 18-22 bar, bsfc 195-210 g/kWh)
+          equivalence_ratio: 1.0               # unused with metering: mass
+          stoichiometric_air_fuel_ratio: 14.5  # diesel fuel (Heywood 1988, App. D)
+          lower_heating_value_j_per_kg: 42.8e6 # diesel fuel (Heywood 1988, App. D)
+          combustion_efficiency: 0.98          # lean diesel combustion, > 98 % (Heywood 1988, sec. 3.5 / Fig. 3-9)
+        combustion:
+          start_deg: -3.0            # injection at 8 deg BTDC (typical full-load HD timing) plus an ignition delay of ~0.5 ms (5 deg at 1800 rpm; hot, boosted charge, Heywood 1988, sec. 10.6)
+          first_fraction: 0.1        # premixed share of the heat: small at full load (Watson et al. 1980: the premixed fraction falls with load)
+          first_duration_deg: 10.0   # premixed burn: a fast spike of ~10 deg (Heywood 1988, sec. 10.5)
+          first_wiebe_a: 6.9         # a = 6.9: 99.9 % burnt at the end of the duration (usual choice)
+          first_wiebe_m: 2.0         # usual premixed form factor (symmetric spike)
+          second_duration_deg: 70.0  # mixing-controlled burn of a full-load HD diesel, ~70 deg (Heywood 1988, sec. 10.5)
+          second_wiebe_a: 6.9        # as the first
+          second_wiebe_m: 1.0        # early-peaking, long tail: the usual diffusion-burn form factor (0.5-1.5)
+        woschni:
+          coefficient: 3.26        # Woschni 1967, Heywood 1988 eq. 12.19 (p kPa, B m, T K, w m/s)
+          c1_gas_exchange: 6.18    # Woschni 1967: gas exchange
+          c1_closed: 2.28          # Woschni 1967: compression, combustion, expansion
+          c2_m_per_s_k: 3.24e-3    # Woschni 1967: direct-injection diesel and SI combustion term
+          wall_temperature_k: 450.0  # mean of head (~500 K), piston crown (~550 K) and liner (~400 K) at full load (Heywood 1988, ch. 12)
+      synthetic:                       # unused with source: model; kept as the alternative input
         mode: firing                   # thesis 3.1: full load, firing
         intake_pressure_pa: 2.8e5      # typical turbocharged HD diesel boost at full load, ~2.8 bar abs
         exhaust_pressure_pa: 2.5e5     # typical: exhaust manifold a little below boost (turbine back pressure)

@@ -16,9 +16,58 @@ ringpack:
       pin_offset_m: 0.0      # thesis gives none; 0 (a typical SI offset of ~0.5 mm is left out)
       speed_rpm: 3500.0      # Table 4-1
     cylinder_pressure:
-      source: synthetic      # the thesis uses a measured trace, not published as data
+      source: model          # 0-D cylinder model (docs/cylinder.md); the thesis' measured trace is not published as data
       csv_path: ""           # columns crank_angle_deg,pressure_pa (used when source is csv)
-      synthetic:
+      model:
+        mode: motored                # fuel shut off (thesis 4.2: engine braking during a deceleration)
+        compression_ratio: 10.0      # typical SI compression ratio of the period; not in the thesis
+        gas:
+          gas_constant_j_per_kg_k: 287.0    # air (Heywood 1988, App. D); lean/stoichiometric products differ by < 2 %
+          cv_300k_j_per_kg_k: 718.0         # air at 300 K: c_p 1005 - R 287 (ideal-gas tables, Heywood App. D)
+          cv_slope_j_per_kg_k2: 0.19        # linear fit to air's c_v: 718 at 300 K, 855 at 1000 K, 946 at 1500 K (ideal-gas tables); gamma 1.40 cold, 1.28 at 2000 K
+        intake:
+          pressure_pa: 1.5e4         # thesis 4.2: 150 mbar intake
+          temperature_k: 310.0       # part-throttle port charge, ~35 C (ambient air warmed in the intake)
+          opening_deg: 705.0         # IVO 15 deg BTDC at 1 mm lift: typical 4-valve SI cam
+          closing_deg: 230.0         # IVC 50 deg ABDC at 1 mm lift: typical SI (Heywood 1988, sec. 6.3: 40-60 deg ABDC)
+          timing_lift_m: 1.0e-3      # timings quoted at 1 mm lift (usual convention)
+          max_lift_m: 0.0085         # l/d = 0.26: typical SI intake lift of 8-9 mm
+          diameter_m: 0.033          # 4 valves: intake about 0.38 bore (86.6 mm), pent-roof head
+          count: 2                   # 4-valve head
+          discharge_coefficient: 0.6 # typical poppet-valve C_d on the curtain area (Heywood 1988, sec. 6.3: 0.55-0.7)
+        exhaust:
+          pressure_pa: 1.05e5        # typical part-load exhaust back pressure, just above atmospheric
+          temperature_k: 400.0       # motored: air pumped through the engine, near the exhaust-port wall temperature (chosen); only gas flowing back in has it
+          opening_deg: 490.0         # EVO 50 deg BBDC at 1 mm lift: typical SI (Heywood 1988, sec. 6.3: 40-60 deg BBDC)
+          closing_deg: 15.0          # EVC 15 deg ATDC at 1 mm lift: typical SI
+          timing_lift_m: 1.0e-3      # as the intake
+          max_lift_m: 0.0080         # l/d = 0.29: typical SI exhaust lift
+          diameter_m: 0.028          # exhaust about 0.32 bore, smaller than the intake (usual practice)
+          count: 2                   # 4-valve head
+          discharge_coefficient: 0.6 # as the intake
+        fuel: # unused when motored
+          metering: equivalence_ratio          # premixed SI charge: fuel follows the trapped air
+          mass_per_cycle_kg: 1.0e-5            # unused with metering: equivalence_ratio
+          equivalence_ratio: 1.0               # stoichiometric (three-way catalyst operation)
+          stoichiometric_air_fuel_ratio: 14.6  # gasoline (Heywood 1988, App. D)
+          lower_heating_value_j_per_kg: 44.0e6 # gasoline (Heywood 1988, App. D)
+          combustion_efficiency: 0.95          # stoichiometric SI, ~95 % (Heywood 1988, Fig. 3-9)
+        combustion: # unused when motored
+          start_deg: -26.0           # MBT phasing: 50 % burnt at 10 deg ATDC (Heywood 1988, sec. 9.2), i.e. start = 10 - 0.517 x duration for a = 5, m = 2
+          first_fraction: 1.0        # single Wiebe (premixed flame)
+          first_duration_deg: 70.0   # 0-100 % burn of a throttled charge at 3500 rpm (10-90 % = 35 deg; Heywood 1988, sec. 9.2: 10-90 % of 20-40 deg, longer at light load)
+          first_wiebe_a: 5.0         # usual SI Wiebe efficiency parameter (Heywood 1988, sec. 9.2.3)
+          first_wiebe_m: 2.0         # usual SI Wiebe form factor (Heywood 1988, sec. 9.2.3)
+          second_duration_deg: 1.0   # unused (first_fraction 1)
+          second_wiebe_a: 1.0        # unused
+          second_wiebe_m: 0.0        # unused
+        woschni:
+          coefficient: 3.26        # Woschni 1967, Heywood 1988 eq. 12.19 (p kPa, B m, T K, w m/s)
+          c1_gas_exchange: 6.18    # Woschni 1967: gas exchange
+          c1_closed: 2.28          # Woschni 1967: compression, combustion, expansion
+          c2_m_per_s_k: 3.24e-3    # Woschni 1967: direct-injection diesel and SI combustion term
+          wall_temperature_k: 420.0  # typical mean of head, piston and liner of a part-load SI engine
+      synthetic:                       # unused with source: model; kept as the alternative input
         mode: motored                  # fuel shut off (thesis 4.2: engine braking during a deceleration)
         intake_pressure_pa: 1.5e4      # thesis 4.2: 150 mbar intake
         exhaust_pressure_pa: 1.05e5    # typical part-load exhaust back pressure, just above atmospheric

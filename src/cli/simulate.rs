@@ -198,7 +198,10 @@ pub fn run_to_dir(
     series.finish()?;
     profiles.finish()?;
     let last = last.ok_or_else(|| CliError::Usage("no complete cycle was run".into()))?;
-    let summary = RunSummary::new(&sim, cycle.speed_rpm(), cycles, &wall, &last);
+    let stats = cycle
+        .pressure_source()
+        .cycle_stats(&config.engine_cycle.engine.slider_crank());
+    let summary = RunSummary::new(&sim, cycle.speed_rpm(), cycles, &wall, &last, stats);
     write_summary_json(&out.join("summary.json"), &summary)?;
     Ok(RunOutcome {
         summary,
@@ -253,6 +256,28 @@ fn print_summary(args: &SimulateArgs, s: &RunSummary, sim: &Simulation) {
     println!(
         "  blowby          {:.3} L/min at 0 °C, 1 atm ({:.4e} kg/cycle); reverse flow {:.4e} kg/cycle",
         s.blowby_l_per_min, s.blowby_kg_per_cycle, s.reverse_flow_kg_per_cycle
+    );
+    let c = &s.cylinder_pressure;
+    println!(
+        "  cylinder input  peak {:.2} bar at {:.2} deg, IMEP net {:.2} bar (gross {:.2}), \
+         steepest fall {:.3} bar/deg at {:.1} deg{}",
+        c.peak_pressure_pa / 1e5,
+        c.peak_crank_angle_deg,
+        c.imep_net_pa / 1e5,
+        c.imep_gross_pa / 1e5,
+        c.max_pressure_fall_pa_per_deg / 1e5,
+        c.max_pressure_fall_crank_angle_deg,
+        match (
+            c.exhaust_valve_opening_deg,
+            c.pressure_at_exhaust_valve_opening_pa
+        ) {
+            (Some(d), Some(p)) => format!(
+                ", {:.2} bar at exhaust opening ({d} deg), blowdown {:.3} bar/deg",
+                p / 1e5,
+                c.max_blowdown_rate_pa_per_deg.unwrap_or(f64::NAN) / 1e5
+            ),
+            _ => String::new(),
+        }
     );
     println!("  peak pressure");
     for r in &s.regions {

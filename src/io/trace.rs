@@ -312,7 +312,8 @@ pub fn read_kinematics_trace(path: &Path) -> Result<KinematicsTrace, TraceError>
     })
 }
 
-/// Builds the [`EngineCycle`] of a config: a synthetic pressure cycle or a pressure trace,
+/// Builds the [`EngineCycle`] of a config: a synthetic pressure cycle, the 0-D cylinder
+/// model's periodic cycle or a pressure trace,
 /// and the slider crank or a kinematics trace, at `engine.speed_rpm`, crank angle 0 at
 /// time 0. Relative `csv_path`s are resolved against `base_dir` (normally the config
 /// file's directory). Range checks are `EngineCycleConfig::check`'s job; this only
@@ -331,6 +332,12 @@ pub fn load_engine_cycle(
             PressureSource::synthetic(&cfg.cylinder_pressure.synthetic, &geometry)
                 .map_err(at_base)?
         }
+        PressureSourceKind::Model => PressureSource::model(
+            &cfg.cylinder_pressure.model,
+            &geometry,
+            cfg.engine.speed_rpm,
+        )
+        .map_err(at_base)?,
         PressureSourceKind::Csv => {
             let p = nonempty(
                 &cfg.cylinder_pressure.csv_path,
@@ -543,10 +550,12 @@ cylinder_pressure:
                peak_pressure_pa: 4.0e6, compression_ratio: 16.5, combustion_start_deg: 0.0,
                combustion_duration_deg: 50.0, wiebe_a: 5.0, wiebe_m: 2.0,
                polytropic_exponent: 1.35 }}
+  model: {model}
 piston_kinematics:
   source: csv
   csv_path: \"{kin_csv}\"
-"
+",
+            model = crate::physics::engine::cylinder::tests::HD_MODEL_FLOW
         );
         serde_yaml_ng::from_str(&yaml).unwrap()
     }

@@ -367,17 +367,21 @@ pub struct RunSummary {
     pub rings: Vec<RingSummary>,
     /// Per region over the last cycle: the cylinder, then top to bottom.
     pub regions: Vec<RegionSummary>,
+    /// The cylinder-pressure input over one cycle: peak and its angle, IMEP, blowdown.
+    pub cylinder_pressure: crate::physics::engine::PressureCycleStats,
 }
 
 impl RunSummary {
     /// The summary of a run of `cycles` cycles whose cycles took `wall_seconds` each,
-    /// with `last` the last cycle's statistics and `sim` at the end of the run.
+    /// with `last` the last cycle's statistics, `sim` at the end of the run and
+    /// `cylinder_pressure` the input pressure's statistics.
     pub fn new(
         sim: &Simulation,
         engine_speed_rpm: f64,
         cycles: u32,
         wall_seconds: &[f64],
         last: &CycleSummary,
+        cylinder_pressure: crate::physics::engine::PressureCycleStats,
     ) -> Self {
         let (gas, oil) = match sim.observe() {
             Some(obs) => (
@@ -407,6 +411,7 @@ impl RunSummary {
             oil_mass_balance_rel_error: oil,
             rings: last.rings.clone(),
             regions: last.regions.clone(),
+            cylinder_pressure,
         }
     }
 }

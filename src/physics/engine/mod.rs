@@ -14,6 +14,9 @@
 //! - [`SliderCrank`]: exact offset slider-crank kinematics ([`kinematics`]).
 //! - [`SyntheticPressureCycle`]: a firing (Wiebe heat release) or motored pressure cycle
 //!   with blended, continuous gas exchange, tabulated and cheap to evaluate ([`pressure`]).
+//! - [`CylinderCycle`]: a 0-D single-zone cylinder model (Wiebe heat release, Woschni wall
+//!   heat, valve flow to manifolds) integrated to its periodic cycle and tabulated
+//!   ([`cylinder`]).
 //! - [`PressureTrace`], [`KinematicsTrace`]: tabulated inputs ([`trace`]); the CSV reader
 //!   and the config-to-[`EngineCycle`] builder are in `crate::io::trace`.
 //! - [`EngineCycle`]: one pressure source and one kinematics source at a constant speed,
@@ -27,6 +30,7 @@
 //! serde defaults); `check` methods push a [`FieldError`] with the key path for every
 //! out-of-range value.
 
+pub mod cylinder;
 pub mod kinematics;
 pub mod pressure;
 pub mod trace;
@@ -36,6 +40,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+pub use cylinder::{CylinderCycle, CylinderModelParams, CylinderReport};
 pub use kinematics::{PistonState, SliderCrank};
 pub use pressure::{PressureMode, SyntheticPressure, SyntheticPressureCycle};
 pub use trace::{KinematicsTrace, PressureTrace};
@@ -168,6 +173,38 @@ pub enum EngineError {
         /// Speed found, rpm.
         speed_rpm: f64,
     },
+    /// The cylinder model's fuel needs more air than is trapped.
+    #[error(
+        "fuel {fuel_kg} kg per cycle exceeds the stoichiometric fuel {stoichiometric_fuel_kg} \
+         kg of the fresh air trapped at intake-valve closing (equivalence ratio above 1)"
+    )]
+    FuelAboveStoichiometric {
+        /// Fuel per cycle, kg.
+        fuel_kg: f64,
+        /// Stoichiometric fuel of the trapped air, kg.
+        stoichiometric_fuel_kg: f64,
+    },
+    /// The cylinder model's integration left the physical range.
+    #[error(
+        "cylinder model diverged at {crank_angle_deg} deg (pressure {pressure_pa} Pa, \
+         temperature {temperature_k} K)"
+    )]
+    CylinderModelDiverged {
+        /// Crank angle, deg in [0, 720).
+        crank_angle_deg: f64,
+        /// Pressure there, Pa.
+        pressure_pa: f64,
+        /// Temperature there, K.
+        temperature_k: f64,
+    },
+    /// The cylinder model did not reach a periodic cycle.
+    #[error("cylinder model not periodic after {cycles} cycles (last relative change {change})")]
+    CylinderModelNotPeriodic {
+        /// Cycles integrated.
+        cycles: usize,
+        /// Largest relative change of the state over the last cycle.
+        change: f64,
+    },
     /// The start crank angle must be finite.
     #[error("start crank angle must be finite, got {crank_angle_rad} rad")]
     InvalidStartAngle {
@@ -289,14 +326,16 @@ pub enum PressureSourceKind {
     Synthetic,
     /// CSV file `csv_path` with columns `crank_angle_deg,pressure_pa`.
     Csv,
+    /// [`CylinderCycle`]: the 0-D cylinder model of the `model` block.
+    Model,
 }
 
 /// Config block `cylinder_pressure`.
 ///
-/// `csv_path` and `synthetic` are both required whatever the `source`, so the config is
-/// uniform; the unused one is ignored and not range-checked (an unused `csv_path` may be
-/// `""`). A synthetic cycle takes its volume from the `engine` slider-crank geometry, even
-/// when the kinematics come from a CSV trace.
+/// `csv_path`, `synthetic` and `model` are all required whatever the `source`, so the
+/// config is uniform; the unused ones are ignored and not range-checked (an unused
+/// `csv_path` may be `""`). A synthetic cycle and the model take their volume from the
+/// `engine` slider-crank geometry, even when the kinematics come from a CSV trace.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CylinderPressureConfig {
@@ -308,15 +347,19 @@ pub struct CylinderPressureConfig {
     pub csv_path: String,
     /// Synthetic cycle parameters.
     pub synthetic: SyntheticPressure,
+    /// 0-D cylinder model parameters.
+    pub model: CylinderModelParams,
 }
 
 impl CylinderPressureConfig {
     /// Pushes a [`FieldError`] for a missing `csv_path` (source `csv`) or for every
-    /// out-of-range `synthetic` field (source `synthetic`).
+    /// out-of-range `synthetic` field (source `synthetic`) or `model` field (source
+    /// `model`).
     pub fn check(&self, path: &str, errs: &mut Vec<FieldError>) {
         match self.source {
             PressureSourceKind::Csv => check_csv_path(path, &self.csv_path, errs),
             PressureSourceKind::Synthetic => self.synthetic.check(&join(path, "synthetic"), errs),
+            PressureSourceKind::Model => self.model.check(&join(path, "model"), errs),
         }
     }
 }
@@ -419,6 +462,8 @@ pub enum PressureSource {
     Synthetic(SyntheticPressureCycle),
     /// Tabulated trace.
     Trace(PressureTrace),
+    /// Periodic cycle of the 0-D cylinder model.
+    Model(Box<CylinderCycle>),
 }
 
 impl PressureSource {
@@ -430,11 +475,135 @@ impl PressureSource {
         SyntheticPressureCycle::new(params, geometry).map(Self::Synthetic)
     }
 
+    /// Builds the 0-D cylinder model's periodic cycle for `params` on `geometry` at
+    /// `speed_rpm`.
+    pub fn model(
+        params: &CylinderModelParams,
+        geometry: &SliderCrank,
+        speed_rpm: f64,
+    ) -> Result<Self, EngineError> {
+        CylinderCycle::new(params, geometry, speed_rpm).map(|c| Self::Model(Box::new(c)))
+    }
+
+    /// The source of `cfg` when it needs no file (source `synthetic` or `model`);
+    /// `Ok(None)` for `csv`.
+    pub fn from_config_without_files(cfg: &EngineCycleConfig) -> Result<Option<Self>, EngineError> {
+        let geometry = cfg.engine.slider_crank();
+        let cp = &cfg.cylinder_pressure;
+        match cp.source {
+            PressureSourceKind::Synthetic => Self::synthetic(&cp.synthetic, &geometry).map(Some),
+            PressureSourceKind::Model => {
+                Self::model(&cp.model, &geometry, cfg.engine.speed_rpm).map(Some)
+            }
+            PressureSourceKind::Csv => Ok(None),
+        }
+    }
+
+    /// Peak, IMEP, pressure fall rate (and, for the model, pressure at exhaust-valve
+    /// opening) of this source over one cycle, with the volume of `geometry` (see
+    /// [`PressureCycleStats`]).
+    pub fn cycle_stats(&self, geometry: &SliderCrank) -> PressureCycleStats {
+        let evo = match self {
+            Self::Model(c) => Some(c.params().exhaust.opening_deg),
+            _ => None,
+        };
+        PressureCycleStats::of(|rad| self.pressure_pa(rad), geometry, evo)
+    }
+
     /// Cylinder pressure, Pa, at `crank_angle_rad` (periodic in 4 pi).
     pub fn pressure_pa(&self, crank_angle_rad: f64) -> f64 {
         match self {
             Self::Synthetic(s) => s.pressure_pa(crank_angle_rad),
             Self::Trace(t) => t.pressure_pa(crank_angle_rad),
+            Self::Model(c) => c.pressure_pa(crank_angle_rad),
+        }
+    }
+}
+
+/// One cycle of a cylinder-pressure source seen as an engine engineer reads it (the
+/// `cylinder_pressure` entry of `summary.json`). Sampled every [`STATS_STEP_DEG`];
+/// volumes from the slider crank (displacement `A travel`, `dV` exact), so IMEP needs no
+/// clearance volume.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PressureCycleStats {
+    /// Peak cylinder pressure, Pa.
+    pub peak_pressure_pa: f64,
+    /// Crank angle of the peak, deg in [0, 720) (firing TDC = 360).
+    pub peak_crank_angle_deg: f64,
+    /// Net IMEP `oint p dV / V_d` over the 720-deg cycle, Pa.
+    pub imep_net_pa: f64,
+    /// Gross IMEP `int p dV / V_d` over compression and expansion (180 to 540 deg), Pa.
+    pub imep_gross_pa: f64,
+    /// Steepest pressure fall `-dp/dtheta` from firing TDC to 720 deg (the blowdown when
+    /// the exhaust valve opens), Pa/deg.
+    pub max_pressure_fall_pa_per_deg: f64,
+    /// Crank angle of that steepest fall, deg.
+    pub max_pressure_fall_crank_angle_deg: f64,
+    /// Exhaust-valve opening (at its timing lift), deg (the model source only).
+    pub exhaust_valve_opening_deg: Option<f64>,
+    /// Pressure at exhaust-valve opening, Pa (the model source only).
+    pub pressure_at_exhaust_valve_opening_pa: Option<f64>,
+    /// Blowdown rate: the steepest `-dp/dtheta` within [`BLOWDOWN_WINDOW_DEG`] after
+    /// exhaust-valve opening, Pa/deg (the model source only).
+    pub max_blowdown_rate_pa_per_deg: Option<f64>,
+}
+
+/// Window after exhaust-valve opening searched for the blowdown rate, deg.
+pub const BLOWDOWN_WINDOW_DEG: f64 = 90.0;
+
+/// Sampling interval of [`PressureCycleStats`], deg.
+pub const STATS_STEP_DEG: f64 = 0.01;
+
+impl PressureCycleStats {
+    /// The statistics of the pressure `p(crank_angle_rad)` on `geometry`, with the
+    /// exhaust-valve opening `evo_deg` if known.
+    pub fn of(p: impl Fn(f64) -> f64, geometry: &SliderCrank, evo_deg: Option<f64>) -> Self {
+        let n = (720.0 / STATS_STEP_DEG).round() as usize;
+        let area = geometry.piston_area_m2();
+        let vd = area * geometry.piston_travel_m();
+        let at = |k: usize| {
+            let deg = k as f64 * STATS_STEP_DEG;
+            let rad = deg.to_radians();
+            (deg, p(rad), area * geometry.piston(rad, 1.0).position_m)
+        };
+        let (mut peak, mut peak_deg) = (f64::MIN, 0.0);
+        let (mut fall, mut fall_deg) = (f64::MIN, 0.0);
+        let (mut w_net, mut w_gross) = (0.0, 0.0);
+        let mut blowdown = f64::MIN;
+        let mut prev = at(0);
+        for k in 1..=n {
+            let cur = at(k);
+            if prev.1 > peak {
+                (peak, peak_deg) = (prev.1, prev.0);
+            }
+            let dw = 0.5 * (prev.1 + cur.1) * (cur.2 - prev.2);
+            w_net += dw;
+            let mid = 0.5 * (prev.0 + cur.0);
+            if (180.0..540.0).contains(&mid) {
+                w_gross += dw;
+            }
+            let rate = (prev.1 - cur.1) / STATS_STEP_DEG;
+            if mid >= 360.0 && rate > fall {
+                (fall, fall_deg) = (rate, mid);
+            }
+            if let Some(evo) = evo_deg {
+                let after = (mid - evo).rem_euclid(720.0);
+                if after <= BLOWDOWN_WINDOW_DEG {
+                    blowdown = blowdown.max(rate);
+                }
+            }
+            prev = cur;
+        }
+        Self {
+            peak_pressure_pa: peak,
+            peak_crank_angle_deg: peak_deg,
+            imep_net_pa: w_net / vd,
+            imep_gross_pa: w_gross / vd,
+            max_pressure_fall_pa_per_deg: fall,
+            max_pressure_fall_crank_angle_deg: fall_deg,
+            exhaust_valve_opening_deg: evo_deg,
+            pressure_at_exhaust_valve_opening_pa: evo_deg.map(|d| p(d.to_radians())),
+            max_blowdown_rate_pa_per_deg: evo_deg.map(|_| blowdown),
         }
     }
 }
@@ -497,17 +666,17 @@ impl EngineCycle {
         })
     }
 
-    /// Builds a synthetic-pressure, slider-crank cycle from a config that needs no file
-    /// (both sources not `csv`); otherwise use `crate::io::trace::load_engine_cycle`.
+    /// Builds a synthetic-pressure or model, slider-crank cycle from a config that needs no
+    /// file (both sources not `csv`); otherwise use `crate::io::trace::load_engine_cycle`.
     /// Returns `Ok(None)` when a source is `csv`.
     pub fn from_config_without_files(cfg: &EngineCycleConfig) -> Result<Option<Self>, EngineError> {
-        if cfg.cylinder_pressure.source != PressureSourceKind::Synthetic
-            || cfg.piston_kinematics.source != KinematicsSourceKind::SliderCrank
-        {
+        if cfg.piston_kinematics.source != KinematicsSourceKind::SliderCrank {
             return Ok(None);
         }
+        let Some(pressure) = PressureSource::from_config_without_files(cfg)? else {
+            return Ok(None);
+        };
         let geometry = cfg.engine.slider_crank();
-        let pressure = PressureSource::synthetic(&cfg.cylinder_pressure.synthetic, &geometry)?;
         Self::new(
             pressure,
             KinematicsSource::SliderCrank(geometry),
@@ -613,13 +782,19 @@ cylinder_pressure:
     wiebe_a: 5.0
     wiebe_m: 2.0
     polytropic_exponent: 1.35
+  model: MODEL_FLOW
 piston_kinematics:
   source: slider_crank
   csv_path: \"\"
 ";
 
+    /// [`EXAMPLE_YAML`] with the HD model block of the cylinder tests.
+    fn example_yaml() -> String {
+        EXAMPLE_YAML.replace("MODEL_FLOW", cylinder::tests::HD_MODEL_FLOW)
+    }
+
     fn example() -> EngineCycleConfig {
-        serde_yaml_ng::from_str(EXAMPLE_YAML).unwrap()
+        serde_yaml_ng::from_str(&example_yaml()).unwrap()
     }
 
     #[test]
@@ -653,16 +828,16 @@ piston_kinematics:
 
     #[test]
     fn missing_and_unknown_keys_are_errors() {
-        let missing = EXAMPLE_YAML.replace("  pin_offset_m: 0.0\n", "");
+        let yaml = example_yaml();
+        let missing = yaml.replace("  pin_offset_m: 0.0\n", "");
         let err = serde_yaml_ng::from_str::<EngineCycleConfig>(&missing).unwrap_err();
         assert!(err.to_string().contains("pin_offset_m"), "{err}");
-        let unknown =
-            EXAMPLE_YAML.replace("  speed_rpm: 1800.0\n", "  speed_rpm: 1800.0\n  foo: 1\n");
+        let unknown = yaml.replace("  speed_rpm: 1800.0\n", "  speed_rpm: 1800.0\n  foo: 1\n");
         let err = serde_yaml_ng::from_str::<EngineCycleConfig>(&unknown).unwrap_err();
         assert!(err.to_string().contains("foo"), "{err}");
-        let missing_syn = EXAMPLE_YAML.replace("    wiebe_m: 2.0\n", "");
+        let missing_syn = yaml.replace("    wiebe_m: 2.0\n", "");
         assert!(serde_yaml_ng::from_str::<EngineCycleConfig>(&missing_syn).is_err());
-        let bad_enum = EXAMPLE_YAML.replace("mode: firing", "mode: Firing");
+        let bad_enum = yaml.replace("mode: firing", "mode: Firing");
         assert!(serde_yaml_ng::from_str::<EngineCycleConfig>(&bad_enum).is_err());
     }
 

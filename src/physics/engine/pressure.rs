@@ -426,27 +426,7 @@ impl SyntheticPressureCycle {
 
     /// Value and slope (Pa, Pa/rad) of the periodic Hermite interpolant.
     fn interpolate(&self, crank_angle_rad: f64) -> (f64, f64) {
-        if !crank_angle_rad.is_finite() {
-            return (f64::NAN, f64::NAN);
-        }
-        let steps = crank_angle_rad.rem_euclid(CYCLE_RAD) / CYCLE_RAD * N_TABLE as f64;
-        let i = (steps.floor() as usize).min(N_TABLE - 1);
-        let t = (steps - i as f64).clamp(0.0, 1.0);
-        let j = (i + 1) % N_TABLE;
-        let (p0, p1) = (self.table_pa[i], self.table_pa[j]);
-        let (m0, m1) = (self.slope_pa_per_step[i], self.slope_pa_per_step[j]);
-        let t2 = t * t;
-        let t3 = t2 * t;
-        let value = (2.0 * t3 - 3.0 * t2 + 1.0) * p0
-            + (t3 - 2.0 * t2 + t) * m0
-            + (-2.0 * t3 + 3.0 * t2) * p1
-            + (t3 - t2) * m1;
-        let d_dt = (6.0 * t2 - 6.0 * t) * p0
-            + (3.0 * t2 - 4.0 * t + 1.0) * m0
-            + (-6.0 * t2 + 6.0 * t) * p1
-            + (3.0 * t2 - 2.0 * t) * m1;
-        let steps_per_rad = N_TABLE as f64 / CYCLE_RAD;
-        (value, d_dt * steps_per_rad)
+        periodic_hermite(&self.table_pa, &self.slope_pa_per_step, crank_angle_rad)
     }
 
     /// The parameters this cycle was built from.
@@ -473,6 +453,38 @@ impl SyntheticPressureCycle {
             .enumerate()
             .map(|(i, &p)| (grid_deg(i), p))
     }
+}
+
+/// Value and slope (per rad) of the periodic cubic Hermite interpolant of `table` (nodes
+/// evenly spaced over one 4 pi cycle from angle 0) with node slopes `slope_per_step`
+/// (value change per node interval) at `crank_angle_rad`; NaN for a non-finite angle.
+pub(crate) fn periodic_hermite(
+    table: &[f64],
+    slope_per_step: &[f64],
+    crank_angle_rad: f64,
+) -> (f64, f64) {
+    if !crank_angle_rad.is_finite() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = table.len();
+    let steps = crank_angle_rad.rem_euclid(CYCLE_RAD) / CYCLE_RAD * n as f64;
+    let i = (steps.floor() as usize).min(n - 1);
+    let t = (steps - i as f64).clamp(0.0, 1.0);
+    let j = (i + 1) % n;
+    let (p0, p1) = (table[i], table[j]);
+    let (m0, m1) = (slope_per_step[i], slope_per_step[j]);
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let value = (2.0 * t3 - 3.0 * t2 + 1.0) * p0
+        + (t3 - 2.0 * t2 + t) * m0
+        + (-2.0 * t3 + 3.0 * t2) * p1
+        + (t3 - t2) * m1;
+    let d_dt = (6.0 * t2 - 6.0 * t) * p0
+        + (3.0 * t2 - 4.0 * t + 1.0) * m0
+        + (-6.0 * t2 + 6.0 * t) * p1
+        + (3.0 * t2 - 2.0 * t) * m1;
+    let steps_per_rad = n as f64 / CYCLE_RAD;
+    (value, d_dt * steps_per_rad)
 }
 
 /// Bisection on the total heat so that the firing peak equals `target`.
