@@ -90,8 +90,10 @@ fn second_land_peak_is_below_half_the_cylinder_peak() {
 /// "The top ring stays in the vicinity of the lower flank over the entire cycle" (3.1.1,
 /// zenith under 6 µm): mid-flank lower clearance below 10 µm over the whole cycle.
 #[test]
-#[ignore = "not reproduced: after exhaust-valve opening the second land (about 11 bar) exceeds the \
-            cylinder pressure and lifts the top ring to its upper flank; see docs/model.md"]
+#[ignore = "not reproduced: with the cylinder model's pressure the top ring stays within 1.5 µm \
+            of its lower flank through blowdown, then lifts to its upper flank (157 µm) near \
+            gas-exchange TDC (700-710 deg), where inertia beats the hold-down of cylinder 2.7 bar \
+            over land 2 at 1.6 bar; see docs/cylinder.md"]
 fn top_ring_stays_near_its_lower_flank() {
     let r = last_cycle();
     assert!(r.top_lower_mid_max_m < 10e-6, "{r:?}");
@@ -100,8 +102,9 @@ fn top_ring_stays_near_its_lower_flank() {
 /// "The 2nd ring moves up and down inside the groove" (3.1.3): its upper clearance falls
 /// below 10 % of its axial clearance at some crank angle.
 #[test]
-#[ignore = "not reproduced at 40 cells: the second ring lifts to within 9.6 µm of its upper \
-            flank (the threshold is 8.0 µm, 10 % of 80 µm); see docs/model.md"]
+#[ignore = "not reproduced at 40 cells: with the cylinder model's pressure the second ring's \
+            upper clearance stays above 73.6 µm (the threshold is 8.0 µm, 10 % of 80 µm); see \
+            docs/model.md"]
 fn second_ring_leaves_its_lower_flank() {
     let r = last_cycle();
     assert!(
