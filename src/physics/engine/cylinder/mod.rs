@@ -519,7 +519,7 @@ impl CylinderCycle {
                     FuelMetering::EquivalenceRatio => f.equivalence_ratio * stoich,
                 };
                 let phi = fuel / stoich;
-                if !(phi <= 1.0 + 1e-9) {
+                if phi.is_nan() || phi > 1.0 + 1e-9 {
                     return Err(EngineError::FuelAboveStoichiometric {
                         fuel_kg: fuel,
                         stoichiometric_fuel_kg: stoich,

@@ -594,7 +594,8 @@ impl CylinderModelParams {
         // The zero-lift ends: both valves are shut from `ivc` to `evo`.
         let ivc = self.intake.zero_lift_closing_deg();
         let evo = self.exhaust.zero_lift_opening_deg();
-        if !(ivc < 360.0) {
+        // Finite: every range above passed.
+        if ivc >= 360.0 {
             errs.push(FieldError {
                 path: join(&intake, "closing_deg"),
                 message: format!(
@@ -604,7 +605,7 @@ impl CylinderModelParams {
                 ),
             });
         }
-        if !(evo > 360.0) {
+        if evo <= 360.0 {
             errs.push(FieldError {
                 path: join(&exhaust, "opening_deg"),
                 message: format!(

@@ -312,7 +312,8 @@ fn check_names_key_paths() {
 
 #[test]
 fn check_valve_event_order() {
-    let cases: [(&str, fn(&mut CylinderModelParams)); 5] = [
+    type Edit = fn(&mut CylinderModelParams);
+    let cases: [(&str, Edit); 5] = [
         ("m.intake.closing_deg", |p| p.intake.closing_deg = 400.0),
         ("m.exhaust.opening_deg", |p| {
             p.exhaust.opening_deg = 350.0;
