@@ -40,10 +40,20 @@ pub struct SolverParams {
     /// (BENCHMARKS.md).
     #[serde(default)]
     pub jacobian_reuse: bool,
+    /// Grading of every flank's control volumes towards its ends, in [0, 1): 0 is a
+    /// uniform grid; with `c` the end cells are about `1 - c` and the middle ones `1 + c`
+    /// times the mean width (`physics::geometry::flank_faces`; cut ends are always faces).
+    /// Optional, `physics::geometry::DEFAULT_FLANK_GRID_CLUSTERING` if absent.
+    #[serde(default = "default_clustering")]
+    pub flank_grid_clustering: f64,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+fn default_clustering() -> f64 {
+    crate::physics::geometry::DEFAULT_FLANK_GRID_CLUSTERING
 }
 
 /// The time discretisation, as spelled in the configuration file.

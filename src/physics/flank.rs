@@ -176,6 +176,18 @@ struct FaceCoefficients {
     gas: f64,
 }
 
+impl FaceCoefficients {
+    /// The coefficients of a face whose pressure points are `1 / inv_d` apart, from those
+    /// of unit distance (`self`).
+    #[inline(always)]
+    fn at_inverse_distance(&self, inv_d: f64) -> Self {
+        Self {
+            oil: self.oil * inv_d,
+            gas: self.gas * inv_d,
+        }
+    }
+}
+
 impl FlankFluids {
     fn face_coefficients(&self, d: f64) -> FaceCoefficients {
         FaceCoefficients {
@@ -347,21 +359,25 @@ impl FlankEval {
             *h_raw = raw;
             (*h, *dh) = smooth_floor(raw, h_min);
         }
-        let dx = geom.dx_m;
-        let inner = fluids.face_coefficients(dx);
-        let end = fluids.face_coefficients(0.5 * dx);
+        // per face, the distance between its two pressure points (the grid may be graded)
+        let unit = fluids.face_coefficients(1.0);
+        let inv_d = &geom.inv_pitch_per_m[..=n];
         let inner_faces = &mut self.faces[1..n];
-        for ((c, h), out) in cells.windows(2).zip(self.h.windows(2)).zip(inner_faces) {
+        let inner = cells.windows(2).zip(self.h.windows(2)).zip(&inv_d[1..n]);
+        for (((c, h), &inv), out) in inner.zip(inner_faces) {
             let ([pl, fl], [pr, fr]) = (c[0], c[1]);
             let hf = 0.5 * (h[0] + h[1]);
-            let face = face_flux::<PARTIALS>(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
+            let k = unit.at_inverse_distance(inv);
+            let face = face_flux::<PARTIALS>(&k, pl, fl, pr, fr, hf, 0.5, 0.5);
             store_face::<PARTIALS>(out, face);
         }
+        let end_id = unit.at_inverse_distance(inv_d[0]);
+        let end_od = unit.at_inverse_distance(inv_d[n]);
         // ID end: ghost on the left.
         let [p0, f0] = cells[0];
         let h0 = self.h[0];
         let (g0, dg0, dr0) = ghost_phi(bc.reservoir_id_m, h0);
-        let mut face = face_flux::<PARTIALS>(&end, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
+        let mut face = face_flux::<PARTIALS>(&end_id, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
         face.d_oil[slot::HR] += face.d_oil[slot::FL] * dg0;
         face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
         face.d_oil[slot::FL] *= dr0;
@@ -371,7 +387,7 @@ impl FlankEval {
         let [pn, fnn] = cells[n - 1];
         let hn = self.h[n - 1];
         let (gn, dgn, drn) = ghost_phi(bc.reservoir_od_m, hn);
-        let mut face = face_flux::<PARTIALS>(&end, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
+        let mut face = face_flux::<PARTIALS>(&end_od, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
         face.d_oil[slot::HL] += face.d_oil[slot::FR] * dgn;
         face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
         face.d_oil[slot::FR] *= drn;
@@ -472,8 +488,8 @@ pub fn flank_storage_into(
     let (ys, _) = cells.as_chunks::<2>();
     let (ss, _) = out.as_chunks_mut::<2>();
     let h = floored_clearances(geom, lift_m, twist_rad, h_min_m);
-    for ((h, [p, phi]), s) in h.zip(ys).zip(ss) {
-        let (oil, gas) = cell_storage(geom.dx_m, h, *p, *phi, rt_j_per_kg);
+    for (((h, [p, phi]), s), &dx) in h.zip(ys).zip(ss).zip(&geom.dx_m) {
+        let (oil, gas) = cell_storage(dx, h, *p, *phi, rt_j_per_kg);
         *s = [gas, oil];
     }
 }
@@ -495,7 +511,6 @@ impl CellRows<'_> {
         let dt = self.dt_s;
         let rt = self.rt_j_per_kg;
         let n = f.cells();
-        let dx = f.dx_m;
         let range = cols.cells.clone();
         assert_eq!(
             range.len(),
@@ -512,8 +527,9 @@ impl CellRows<'_> {
             .zip(hs)
             .zip(rs)
             .zip(&fe.h)
-            .zip(fe.faces.windows(2));
-        for (((([pj, phij], hist), row), &h), face) in cells {
+            .zip(fe.faces.windows(2))
+            .zip(&f.dx_m);
+        for ((((([pj, phij], hist), row), &h), face), &dx) in cells {
             let (fl, fr) = (&face[0], &face[1]);
             let (s_oil, s_gas) = cell_storage(dx, h, *pj, *phij, rt);
             row[1] = s_oil - hist[1] + dt * (fr.oil - fl.oil);
@@ -526,11 +542,12 @@ impl CellRows<'_> {
         // every per-cell slice cut to its length here, so that the reads below at j - 1,
         // j and j + 1 (each behind its test) check no bound
         let (ys, hs, dhs, xs) = (&ys[..n], &fe.h[..n], &fe.dh[..n], &f.x_m[..n]);
+        let dxs = &f.dx_m[..n];
         let faces = &fe.faces[..=n];
         for j in 0..n {
             let (col_p, col_f) = col(j);
             let [pj, phij] = ys[j];
-            let h = hs[j];
+            let (h, dx) = (hs[j], dxs[j]);
             let fl = &faces[j];
             let fr = &faces[j + 1];
             let (row_o, row_g) = (col_f, col_p);
@@ -748,21 +765,22 @@ impl FlankProblem {
 
     /// Scales of the unknowns (`p_ref`, 1) and of the rows, with `p_ref` the larger end
     /// pressure and `h_ref` the largest clearance at the end pose: each row's scale is the
-    /// larger of its storage scale (`dx h_ref`, `dx h_ref p_ref / (R T)`) and `dt` times
-    /// the flux of a face with clearance `h_ref` and pressure difference `p_ref`, so that
-    /// one tolerance fits both a short transient step and a long step to steady state.
+    /// larger of its storage scale (`dx h_ref`, `dx h_ref p_ref / (R T)`, `dx` the cell's
+    /// width) and `dt` times the flux of a face `dx` long with clearance `h_ref` and
+    /// pressure difference `p_ref`, so that one tolerance fits both a short transient step
+    /// and a long step to steady state.
     pub fn scales_into(&self, unknown: &mut [f64], residual: &mut [f64]) {
         let g = &self.geometry;
-        let dx = g.dx_m;
         let rt = self.fluids.rt_j_per_kg;
         let p_ref = self.boundary.p_id.max(self.boundary.p_od);
         let pose = &self.pose;
         let h_ref = floored_clearances(g, pose.lift_m, pose.twist_rad, self.min_clearance_m)
             .fold(0.0, f64::max);
         let h3 = h_ref * h_ref * h_ref;
-        let oil_flux = h3 * p_ref / (12.0 * self.fluids.oil_viscosity_pa_s * dx);
-        let gas_flux = h3 * p_ref * p_ref / (24.0 * self.fluids.gas_viscosity_pa_s * rt * dx);
         for j in 0..g.cells() {
+            let dx = g.dx_m[j];
+            let oil_flux = h3 * p_ref / (12.0 * self.fluids.oil_viscosity_pa_s * dx);
+            let gas_flux = h3 * p_ref * p_ref / (24.0 * self.fluids.gas_viscosity_pa_s * rt * dx);
             unknown[Self::pressure_col(j)] = p_ref;
             unknown[Self::oil_fraction_col(j)] = 1.0;
             residual[Self::oil_fraction_col(j)] = (dx * h_ref).max(self.dt_s * oil_flux);
@@ -808,14 +826,26 @@ mod tests {
 
     #[test]
     fn flank_problem_jacobian_matches_finite_differences() {
+        // tapered flank, partial films, one reservoir shallower than the clearance, on
+        // equal cells and on cells graded towards the ends
+        let uniform = FlankGeometry::plain(Side::Lower, -2e-3, 1.5e-3, 6, 2e-6, 1e-3);
+        check_flank_problem_jacobian(uniform);
+        let grid = crate::physics::geometry::FlankGrid {
+            cells: 6,
+            clustering: 0.75,
+        };
+        let graded = FlankGeometry::graded(Side::Lower, -2e-3, 1.5e-3, grid, 2e-6, 1e-3);
+        assert!(graded.dx_m[0] < 0.5 * graded.dx_m[3], "{:?}", graded.dx_m);
+        check_flank_problem_jacobian(graded);
+    }
+
+    fn check_flank_problem_jacobian(geom: FlankGeometry) {
         use crate::physics::assembly::{DenseSink, NoJacobian};
         let fluids = FlankFluids {
             oil_viscosity_pa_s: 0.01,
             gas_viscosity_pa_s: 2e-5,
             rt_j_per_kg: 287.0 * 450.0,
         };
-        // tapered flank, partial films, one reservoir shallower than the clearance
-        let geom = FlankGeometry::plain(Side::Lower, -2e-3, 1.5e-3, 6, 2e-6, 1e-3);
         let bc = FlankBoundary {
             p_id: 2.5e5,
             p_od: 1.2e5,

@@ -15,14 +15,21 @@ use super::layout::Side;
 use super::params::{Cut, LandParams, RingPackParams, RingParams};
 use super::props::{gas_viscosity_pa_s, oil_viscosity_pa_s};
 
-/// One flank clearance discretised into control volumes of equal width.
+/// One flank clearance discretised into control volumes (see [`flank_faces`] for where
+/// their faces lie).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlankGeometry {
     /// Which flank.
     pub side: Side,
-    /// Cell width, m.
-    pub dx_m: f64,
-    /// Cell centres, m, ID to OD (eq. 2.23).
+    /// Width of each cell, m, ID to OD.
+    pub dx_m: Vec<f64>,
+    /// Cell faces, m, ID to OD: `cells + 1` positions from `x_id_m` to `x_od_m`.
+    pub faces_m: Vec<f64>,
+    /// Per face, the reciprocal of the distance between the two pressure points it joins,
+    /// 1/m: the two cell centres for an inner face, the end cell's centre and the flank
+    /// end for faces 0 and `cells` (the region's pressure point is at the flank end).
+    pub inv_pitch_per_m: Vec<f64>,
+    /// Cell centres, m, ID to OD (eq. 2.23): the midpoints of their faces.
     pub x_m: Vec<f64>,
     /// Radial position of the ID end (the ring ID), m.
     pub x_id_m: f64,
@@ -48,14 +55,22 @@ impl FlankGeometry {
         side: Side,
         x_id: f64,
         x_od: f64,
-        cells: usize,
+        grid: FlankGrid,
         base: f64,
         slope: f64,
         id_cut: Cut,
         od_cut: Cut,
     ) -> Self {
-        let dx = (x_od - x_id) / cells as f64;
-        let x: Vec<f64> = (0..cells).map(|j| x_id + (j as f64 + 0.5) * dx).collect();
+        // the cut ends are the clearance profile's kinks: faces there (if they are inside)
+        let kinks = [id_cut.length_m, (x_od - x_id) - od_cut.length_m];
+        let faces = flank_faces(x_id, x_od, grid, &kinks);
+        let dx: Vec<f64> = faces.windows(2).map(|f| f[1] - f[0]).collect();
+        let x: Vec<f64> = faces.windows(2).map(|f| 0.5 * (f[0] + f[1])).collect();
+        let cells = x.len();
+        let mut inv_pitch = Vec::with_capacity(cells + 1);
+        inv_pitch.push(1.0 / (x[0] - x_id));
+        inv_pitch.extend(x.windows(2).map(|c| 1.0 / (c[1] - c[0])));
+        inv_pitch.push(1.0 / (x_od - x[cells - 1]));
         let offset = x
             .iter()
             .map(|&xj| {
@@ -69,6 +84,8 @@ impl FlankGeometry {
         Self {
             side,
             dx_m: dx,
+            faces_m: faces,
+            inv_pitch_per_m: inv_pitch,
             x_m: x,
             x_id_m: x_id,
             x_od_m: x_od,
@@ -81,9 +98,10 @@ impl FlankGeometry {
         }
     }
 
-    /// A flank without cuts, from `x_id_m` to `x_od_m` in `cells` control volumes, whose
-    /// clearance at zero lift and twist is `base_m + slope x` (for closed-form checks and
-    /// single-flank problems; a ring's flanks come from [`RingGeometry::new`]).
+    /// A flank without cuts, from `x_id_m` to `x_od_m` in `cells` control volumes of equal
+    /// width, whose clearance at zero lift and twist is `base_m + slope x` (for
+    /// closed-form checks and single-flank problems; a ring's flanks come from
+    /// [`RingGeometry::new`]).
     pub fn plain(
         side: Side,
         x_id_m: f64,
@@ -92,11 +110,30 @@ impl FlankGeometry {
         base_m: f64,
         slope: f64,
     ) -> Self {
+        Self::graded(
+            side,
+            x_id_m,
+            x_od_m,
+            FlankGrid::uniform(cells),
+            base_m,
+            slope,
+        )
+    }
+
+    /// [`Self::plain`] on the grid `grid` (cells clustered towards the ends).
+    pub fn graded(
+        side: Side,
+        x_id_m: f64,
+        x_od_m: f64,
+        grid: FlankGrid,
+        base_m: f64,
+        slope: f64,
+    ) -> Self {
         Self::new(
             side,
             x_id_m,
             x_od_m,
-            cells,
+            grid,
             base_m,
             slope,
             Cut::NONE,
@@ -147,6 +184,114 @@ impl FlankGeometry {
     fn moved(&self, offset_m: f64, x_m: f64, lift_m: f64, twist_rad: f64) -> f64 {
         offset_m + self.sign * (lift_m + twist_rad * x_m)
     }
+}
+
+/// How a flank is divided into control volumes: `cells` of them, clustered towards both
+/// ends by `clustering` (see [`flank_faces`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlankGrid {
+    /// Control volumes per flank, count (at least 1).
+    pub cells: usize,
+    /// Grading towards the ends, in [0, 1): 0 is a uniform grid; with `c` the end cells
+    /// are about `1 - c` and the middle ones `1 + c` times the mean width.
+    pub clustering: f64,
+}
+
+impl FlankGrid {
+    /// `cells` control volumes of equal width.
+    pub fn uniform(cells: usize) -> Self {
+        Self {
+            cells,
+            clustering: 0.0,
+        }
+    }
+}
+
+/// The default [`FlankGrid::clustering`] (`solver.flank_grid_clustering` when the key is
+/// absent): the end cells a quarter of the mean width, where the oil fraction has its
+/// boundary layers at the reservoirs (closure, see `docs/model.md`, "Spatial
+/// convergence").
+pub const DEFAULT_FLANK_GRID_CLUSTERING: f64 = 0.75;
+
+/// The stretching map of [`flank_faces`]: `g(s) = s - c sin(2 pi s) / (2 pi)` on [0, 1]
+/// (increasing for `c < 1`, `g' = 1 - c cos(2 pi s)`, smallest at both ends).
+fn stretch(s: f64, c: f64) -> f64 {
+    use std::f64::consts::TAU;
+    s - c * (TAU * s).sin() / TAU
+}
+
+/// The `s` in [0, 1] with `stretch(s, c) = xi` (bisection: the map is monotone).
+fn unstretch(xi: f64, c: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if stretch(mid, c) < xi {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The `grid.cells + 1` faces of a flank from `x_id` to `x_od`, m: `x_id + L g(s)` of
+/// [`stretch`] at equal steps of `s`, so that the cell widths vary smoothly and the end
+/// cells are `1 - c` of the mean width (a uniform grid for `c = 0`). `kinks` are distances
+/// from `x_id` where the clearance profile has a kink (the cut ends): each one strictly
+/// inside the flank is made a face, by dividing `s` into the segments between the kinks
+/// with at least one cell each (as many as `s`'s share of the segment gives, rounded),
+/// when the cell count allows; within a segment the steps of `s` are equal again. So a
+/// cell's clearance is linear in `x` (its centre value is its mean) wherever the
+/// geometry is piecewise linear.
+pub fn flank_faces(x_id: f64, x_od: f64, grid: FlankGrid, kinks: &[f64]) -> Vec<f64> {
+    let n = grid.cells.max(1);
+    let c = grid.clustering;
+    let len = x_od - x_id;
+    // segment ends in s
+    let mut ends: Vec<f64> = kinks
+        .iter()
+        .filter(|&&d| d > 0.0 && d < len)
+        .map(|&d| unstretch(d / len, c))
+        .collect();
+    ends.sort_by(f64::total_cmp);
+    ends.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    ends.insert(0, 0.0);
+    ends.push(1.0);
+    let segments = ends.len() - 1;
+    if segments > n {
+        ends = vec![0.0, 1.0];
+    }
+    let segments = ends.len() - 1;
+    // cells per segment: the largest remainders get the rounding, each at least one
+    let share: Vec<f64> = ends.windows(2).map(|e| (e[1] - e[0]) * n as f64).collect();
+    let mut counts: Vec<usize> = share.iter().map(|v| (v.floor() as usize).max(1)).collect();
+    while counts.iter().sum::<usize>() < n {
+        let k = (0..segments)
+            .max_by(|&a, &b| {
+                (share[a] - counts[a] as f64).total_cmp(&(share[b] - counts[b] as f64))
+            })
+            .unwrap_or(0);
+        counts[k] += 1;
+    }
+    while counts.iter().sum::<usize>() > n {
+        let k = (0..segments)
+            .filter(|&k| counts[k] > 1)
+            .min_by(|&a, &b| {
+                (share[a] - counts[a] as f64).total_cmp(&(share[b] - counts[b] as f64))
+            })
+            .unwrap_or(0);
+        counts[k] -= 1;
+    }
+    let mut faces = Vec::with_capacity(n + 1);
+    faces.push(x_id);
+    for (e, &m) in ends.windows(2).zip(&counts) {
+        for i in 1..=m {
+            let s = e[0] + (e[1] - e[0]) * i as f64 / m as f64;
+            faces.push(x_id + len * stretch(s, c));
+        }
+    }
+    faces[n] = x_od;
+    faces
 }
 
 /// Extra clearance of a cut at distance `d` from the end it belongs to.
@@ -225,12 +370,13 @@ pub fn land_volume_m3(bore_m: f64, land: &LandParams) -> f64 {
 }
 
 impl RingGeometry {
-    /// Derive the geometry of `ring` whose upper flank opens to `land_above`.
+    /// Derive the geometry of `ring` whose upper flank opens to `land_above`, each flank on
+    /// `grid`.
     pub fn new(
         pack: &RingPackParams,
         ring: &RingParams,
         land_above: &LandParams,
-        cells: usize,
+        grid: FlankGrid,
     ) -> Self {
         let b = ring.width_m;
         let hr = ring.height_m;
@@ -249,7 +395,7 @@ impl RingGeometry {
             Side::Upper,
             x_id,
             x_od_upper,
-            cells,
+            grid,
             clearance,
             mismatch + tilt,
             ring.upper_id_cut,
@@ -259,7 +405,7 @@ impl RingGeometry {
             Side::Lower,
             x_id,
             x_od_lower,
-            cells,
+            grid,
             0.0,
             mismatch - tilt,
             ring.lower_id_cut,
@@ -360,7 +506,7 @@ mod tests {
             Side::Upper,
             -2e-3,
             1.5e-3,
-            10,
+            FlankGrid::uniform(10),
             50e-6,
             0.0,
             Cut::NONE,
@@ -373,7 +519,7 @@ mod tests {
             Side::Lower,
             -2e-3,
             1.5e-3,
-            10,
+            FlankGrid::uniform(10),
             0.0,
             0.0,
             Cut::NONE,
@@ -392,7 +538,16 @@ mod tests {
             depth_m: 3e-6,
         };
         for side in [Side::Upper, Side::Lower] {
-            let g = FlankGeometry::new(side, -2e-3, 1.5e-3, 13, 7e-6, 2e-3, cut, cut);
+            let g = FlankGeometry::new(
+                side,
+                -2e-3,
+                1.5e-3,
+                FlankGrid::uniform(13),
+                7e-6,
+                2e-3,
+                cut,
+                cut,
+            );
             for (lift, twist) in [(0.0, 0.0), (3.1e-6, -2.7e-3), (-1e-6, 4e-3)] {
                 let profile: Vec<f64> = g.clearances(lift, twist).collect();
                 let each: Vec<f64> = (0..13).map(|j| g.clearance(j, lift, twist)).collect();
@@ -401,6 +556,65 @@ mod tests {
                     assert_eq!(a.to_bits(), b.to_bits());
                 }
             }
+        }
+    }
+
+    #[test]
+    fn graded_faces_cluster_at_the_ends_and_sit_on_the_cut_ends() {
+        let (x_id, x_od) = (-2.25e-3, 1.78e-3);
+        let len = x_od - x_id;
+        for cells in [6, 10, 40, 160] {
+            let grid = FlankGrid {
+                cells,
+                clustering: DEFAULT_FLANK_GRID_CLUSTERING,
+            };
+            let f = flank_faces(x_id, x_od, grid, &[0.3e-3, len - 0.2e-3]);
+            assert_eq!(f.len(), cells + 1);
+            assert_eq!((f[0], f[cells]), (x_id, x_od));
+            assert!(f.windows(2).all(|w| w[1] > w[0]), "{f:?}");
+            // the cut ends are faces (to rounding)
+            for d in [0.3e-3, len - 0.2e-3] {
+                let near = f.iter().map(|x| (x - x_id - d).abs()).fold(1.0, f64::min);
+                assert!(near < 1e-15, "{cells} cells: no face at {d}: {f:?}");
+            }
+            // end cells narrower than the middle ones
+            let w: Vec<f64> = f.windows(2).map(|w| w[1] - w[0]).collect();
+            assert!(w[0] < w[cells / 2] && w[cells - 1] < w[cells / 2], "{w:?}");
+        }
+        // without kinks and grading: equal widths
+        let f = flank_faces(0.0, 1.0, FlankGrid::uniform(8), &[]);
+        for (i, x) in f.iter().enumerate() {
+            assert!((x - i as f64 / 8.0).abs() < 1e-15);
+        }
+        // the grading alone: end cell (1 - c) of the mean to first order
+        let c = 0.5;
+        let grid = FlankGrid {
+            cells: 400,
+            clustering: c,
+        };
+        let f = flank_faces(0.0, 1.0, grid, &[]);
+        assert!(((f[1] - f[0]) * 400.0 - (1.0 - c)).abs() < 1e-3);
+    }
+
+    #[test]
+    fn graded_flank_has_centres_midway_and_pitches_between_pressure_points() {
+        let grid = FlankGrid {
+            cells: 9,
+            clustering: 0.6,
+        };
+        let g = FlankGeometry::graded(Side::Lower, -1e-3, 2e-3, grid, 1e-6, 0.0);
+        let n = g.cells();
+        assert_eq!(n, 9);
+        let total: f64 = g.dx_m.iter().sum();
+        assert!((total - 3e-3).abs() < 1e-15);
+        for j in 0..n {
+            assert!((g.x_m[j] - 0.5 * (g.faces_m[j] + g.faces_m[j + 1])).abs() < 1e-18);
+        }
+        assert!((g.inv_pitch_per_m[0] * 0.5 * g.dx_m[0] - 1.0).abs() < 1e-12);
+        assert!((g.inv_pitch_per_m[n] * 0.5 * g.dx_m[n - 1] - 1.0).abs() < 1e-12);
+        for j in 1..n {
+            let d = g.x_m[j] - g.x_m[j - 1];
+            assert!((g.inv_pitch_per_m[j] * d - 1.0).abs() < 1e-12);
         }
     }
 }

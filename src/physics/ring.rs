@@ -173,26 +173,27 @@ pub fn ring_loads(
         "a ring's flanks have one cell count"
     );
     let s = inp.stride;
-    for (j, (&xu, &xl)) in up.x_m.iter().zip(&lo.x_m).enumerate() {
+    let cells = up.x_m.iter().zip(&lo.x_m).zip(up.dx_m.iter().zip(&lo.dx_m));
+    for (j, ((&xu, &xl), (&dxu, &dxl))) in cells.enumerate() {
         let (pu, pl) = (inp.p_upper[j * s], inp.p_lower[j * s]);
-        l.force_gas_upper -= pu * up.dx_m;
-        l.moment_gas_upper -= xu * pu * up.dx_m;
-        l.force_gas_lower += pl * lo.dx_m;
-        l.moment_gas_lower += xl * pl * lo.dx_m;
+        l.force_gas_upper -= pu * dxu;
+        l.moment_gas_upper -= xu * pu * dxu;
+        l.force_gas_lower += pl * dxl;
+        l.moment_gas_lower += xl * pl * dxl;
     }
     // asperity contact, per cell with the raw clearance
     for (flank, sgn, hs) in [(up, -1.0, inp.h_upper), (lo, 1.0, inp.h_lower)] {
         let (mut f, mut m) = (0.0, 0.0);
-        for (&x, &h) in flank.x_m.iter().zip(hs) {
+        for ((&x, &h), &dx) in flank.x_m.iter().zip(hs).zip(&flank.dx_m) {
             let (p, dp) = asperity_pressure(contact, h);
             if p == 0.0 && dp == 0.0 {
                 // out of contact: nothing to add (most cells)
                 continue;
             }
-            f += sgn * p * flank.dx_m;
-            m += sgn * x * p * flank.dx_m;
+            f += sgn * p * dx;
+            m += sgn * x * p * dx;
             // dh/dz = flank.sign, dh/dalpha = flank.sign * x
-            let df = sgn * dp * flank.dx_m * flank.sign;
+            let df = sgn * dp * dx * flank.sign;
             d.f_lift += df;
             d.f_twist += df * x;
             d.m_lift += df * x;

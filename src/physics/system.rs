@@ -17,7 +17,7 @@ use super::flank::{
     cell_storage, flank_storage_into, floored_clearances, gas_conductance, slot, smooth_floor,
     CellRows, FlankBoundary, FlankColumns, FlankEval, FlankFluids, PHI_SLACK,
 };
-use super::geometry::{land_volume_m3, RingGeometry};
+use super::geometry::{land_volume_m3, FlankGrid, RingGeometry, DEFAULT_FLANK_GRID_CLUSTERING};
 use super::layout::{Layout, Region, Side};
 use super::params::{Reservoirs, RingPackParams};
 use super::props::{FlowWithPartials, Orifice};
@@ -270,9 +270,20 @@ pub struct FlankProfile {
 }
 
 impl RingPack {
-    /// Build the pack with `cells` control volumes per flank.
+    /// Build the pack with `cells` control volumes per flank, on the default grid
+    /// ([`DEFAULT_FLANK_GRID_CLUSTERING`]).
     pub fn new(params: RingPackParams, cells: usize) -> Self {
+        let grid = FlankGrid {
+            cells,
+            clustering: DEFAULT_FLANK_GRID_CLUSTERING,
+        };
+        Self::on_grid(params, grid)
+    }
+
+    /// Build the pack with every flank on `grid`.
+    pub fn on_grid(params: RingPackParams, grid: FlankGrid) -> Self {
         let n = params.rings.len();
+        let cells = grid.cells;
         let layout = Layout::new(n, cells);
         let mut rings = Vec::with_capacity(n);
         for (i, r) in params.rings.iter().enumerate() {
@@ -281,7 +292,7 @@ impl RingPack {
             } else {
                 &params.rings[i - 1].land_below
             };
-            rings.push(RingGeometry::new(&params, r, above, cells));
+            rings.push(RingGeometry::new(&params, r, above, grid));
         }
         let mut vol = Vec::new();
         let mut temp = Vec::new();
@@ -552,8 +563,10 @@ impl RingPack {
             for side in Side::BOTH {
                 let f = g.flank(side);
                 let n = f.cells();
-                // dt / (24 mu R T d) for the inner faces (the end faces: d = dx / 2)
-                let k = dt / (24.0 * g.gas_viscosity_pa_s * rt * f.dx_m);
+                // dt / (24 mu R T) (times 1/d of each face, d the distance between its
+                // pressure points)
+                let k = dt / (24.0 * g.gas_viscosity_pa_s * rt);
+                let inv_d = &f.inv_pitch_per_m;
                 let cell = |j: usize| {
                     let p = y[l.cell_pressure(i, side, j)];
                     let phi = y[l.cell_oil_fraction(i, side, j)];
@@ -565,10 +578,12 @@ impl RingPack {
                 // end face (half the distance) with the cell's clearance, the conductance
                 // of a dry ghost (the reservoir's may be the upwind one) and the larger of
                 // the cell's and the region's pressure (if the region is an unknown)
-                let face = |kg: f64, h: f64, p: f64| k * kg * h * h * h * 2.0 * p * p0.max(p);
-                let end_face = |(p, _, h): (f64, f64, f64), region: Region| {
+                let face = |inv: f64, kg: f64, h: f64, p: f64| {
+                    k * inv * kg * h * h * h * 2.0 * p * p0.max(p)
+                };
+                let end_face = |inv: f64, (p, _, h): (f64, f64, f64), region: Region| {
                     let p_region = self.region_col(region).map_or(0.0, |c| y[c].abs());
-                    2.0 * face(1.0, h, p.max(p_region))
+                    face(inv, 1.0, h, p.max(p_region))
                 };
                 let raise = |residual: &mut [f64], region: Region, sensitivity: f64| {
                     if let Some(row) = self.region_col(region) {
@@ -577,21 +592,26 @@ impl RingPack {
                     }
                 };
                 let mut here = cell(0);
-                let mut left = end_face(here, l.groove_region(i));
+                let mut left = end_face(inv_d[0], here, l.groove_region(i));
                 raise(residual, l.groove_region(i), left);
                 for j in 0..n {
                     let next = (j + 1 < n).then(|| cell(j + 1));
                     let right = match next {
-                        Some((p, kg, h)) => face(here.1.max(kg), 0.5 * (here.2 + h), here.0.max(p)),
-                        None => end_face(here, l.region_outside(i, side)),
+                        Some((p, kg, h)) => face(
+                            inv_d[j + 1],
+                            here.1.max(kg),
+                            0.5 * (here.2 + h),
+                            here.0.max(p),
+                        ),
+                        None => end_face(inv_d[n], here, l.region_outside(i, side)),
                     };
                     let pc = l.cell_pressure(i, side, j);
                     let ps = p0.max(here.0);
                     unknown[pc] = ps;
                     unknown[l.cell_oil_fraction(i, side, j)] = 1.0;
-                    residual[l.cell_oil_fraction(i, side, j)] = f.dx_m * h0;
+                    residual[l.cell_oil_fraction(i, side, j)] = f.dx_m[j] * h0;
                     let sensitivity = share * (left + right);
-                    residual[pc] = (f.dx_m * h0 * ps / rt).max(sensitivity);
+                    residual[pc] = (f.dx_m[j] * h0 * ps / rt).max(sensitivity);
                     match next {
                         Some(c) => here = c,
                         None => raise(residual, l.region_outside(i, side), right),
@@ -868,8 +888,8 @@ impl<'a> StepSystem<'a> {
                     let f = g.flank(side);
                     for j in 0..f.cells() {
                         let c = l.cell_pressure(i, side, j);
-                        jac.add(v_col, c, -dt * sgn * f.dx_m);
-                        jac.add(w_col, c, -dt * sgn * f.x_m[j] * f.dx_m);
+                        jac.add(v_col, c, -dt * sgn * f.dx_m[j]);
+                        jac.add(w_col, c, -dt * sgn * f.x_m[j] * f.dx_m[j]);
                     }
                 }
                 for (k, region) in [l.region_above(i), l.groove_region(i), l.region_below(i)]
@@ -1028,7 +1048,7 @@ impl<'a> StepSystem<'a> {
                 for j in 0..f.cells() {
                     let ph = phi(side, j);
                     let p = y[l.cell_pressure(i, side, j)];
-                    let (s_oil, s_gas) = cell_storage(f.dx_m, fe.h[j], p, ph, rt);
+                    let (s_oil, s_gas) = cell_storage(f.dx_m[j], fe.h[j], p, ph, rt);
                     flank_gas += s_gas * circ;
                     flank_oil += s_oil * circ * rho;
                     if fe.h_raw[j] < 4.0 * pack.params.contact.roughness_m {
@@ -1294,7 +1314,12 @@ mod tests {
             for r in params.rings.iter_mut() {
                 r.inner_reservoirs_follow_groove_oil = follow;
             }
-            check_jacobian(&RingPack::new(params, 6));
+            // the default grid (graded, cut ends as faces) and equal cells
+            let graded = RingPack::new(params.clone(), 6);
+            let f = &graded.rings[0].lower;
+            assert!(f.dx_m[0] < 0.5 * f.dx_m[2], "not graded: {:?}", f.dx_m);
+            check_jacobian(&graded);
+            check_jacobian(&RingPack::on_grid(params, FlankGrid::uniform(6)));
         }
     }
 

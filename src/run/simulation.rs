@@ -12,6 +12,7 @@ use crate::numerics::params::TimeScheme;
 use crate::numerics::stepper::{
     Scheme, StepControl, StepError, StepWeights, Stepper, ESDIRK3, ESDIRK4,
 };
+use crate::physics::geometry::FlankGrid;
 use crate::physics::params::RingPackParams;
 use crate::physics::system::{
     gas_row_sensitivity_share, Boundary, Observation, RingPack, StepSystem,
@@ -218,7 +219,11 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation of `params` with the solver settings `solver`.
     pub fn new(params: RingPackParams, solver: &SolverParams) -> Self {
-        let mut pack = RingPack::new(params, solver.cells_per_flank);
+        let grid = FlankGrid {
+            cells: solver.cells_per_flank,
+            clustering: solver.flank_grid_clustering,
+        };
+        let mut pack = RingPack::on_grid(params, grid);
         pack.scales.flank_pressure_error_factor = solver.flank_pressure_error_factor;
         pack.scales.gas_row_sensitivity_share = gas_row_sensitivity_share(solver.newton_tolerance);
         let n = pack.layout.n_rings;

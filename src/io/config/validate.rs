@@ -586,6 +586,13 @@ impl Checker<'_> {
             Closed(1e6),
             "",
         );
+        self.range(
+            "solver.flank_grid_clustering",
+            s.flank_grid_clustering,
+            Closed(0.0),
+            Closed(0.95),
+            "(0 = uniform cells)",
+        );
     }
 
     fn output(&mut self, o: &OutputParams) {
