@@ -22,8 +22,13 @@
 //! fraction upwinded, which it is.
 //!
 //! Boundaries: the pressure point of the adjacent region sits at the flank end, half a
-//! cell from the end cell's centre (`d = dx/2`); the ghost's oil fraction is
-//! `min(1, h_res / h_end)` (eqs. 2.33-2.36), and its clearance is the end cell's.
+//! cell from the end cell's centre (`d = dx/2`); the ghost's clearance `h_end` is the
+//! clearance at the flank end, its oil fraction `min(1, h_res / h_end)` (eqs. 2.33-2.36),
+//! and the end face's clearance the mean of the end cell's and `h_end`.
+//!
+//! Cells may have different widths (`FlankGeometry::dx_m`, graded towards the flank ends
+//! by `physics::geometry::flank_faces`): every storage term uses its cell's width and
+//! every face its own `d`.
 //!
 //! [`FlankEval`] computes clearances and face fluxes; [`CellRows`] turns them into the
 //! cells' residual rows and Jacobian entries (for the coupled system and for
@@ -92,8 +97,9 @@ pub fn floored_clearances(
 /// pressure and oil fraction and to the floored clearances of the adjacent real cells.
 /// At an end face (face 0 and face N of a flank) the ghost side's oil-fraction slot
 /// ([`slot::FL`] at the ID end, [`slot::FR`] at the OD end) holds the partial with respect
-/// to that end's reservoir height instead (per m); the ghost's dependence on the end
-/// cell's clearance is folded into the cell's clearance slot.
+/// to that end's reservoir height instead (per m), and its clearance slot ([`slot::HL`] /
+/// [`slot::HR`]) the partial with respect to the floored clearance at the flank end
+/// ([`FlankEval::h_end`]), the ghost's dependence on it included.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Face {
     /// Oil volume flux towards +x (the OD), m^2/s per unit circumference.
@@ -280,6 +286,10 @@ pub struct FlankEval {
     pub h: Vec<f64>,
     /// d(floored)/d(raw) at each cell.
     pub dh: Vec<f64>,
+    /// Floored clearance at the ID and the OD end of the flank, m (the ghosts' clearance).
+    pub h_end: [f64; 2],
+    /// d(floored)/d(raw) at the ID and the OD end.
+    pub dh_end: [f64; 2],
     /// Faces 0..=N: face 0 at the ID end, face N at the OD end. Their partials are those
     /// of the last evaluation with partials (see [`FlankEval::evaluate`]).
     pub faces: Vec<Face>,
@@ -373,23 +383,31 @@ impl FlankEval {
         }
         let end_id = unit.at_inverse_distance(inv_d[0]);
         let end_od = unit.at_inverse_distance(inv_d[n]);
-        // ID end: ghost on the left.
+        // the floored clearance at the two flank ends (the ghosts' clearance)
+        for (k, x) in [geom.x_id_m, geom.x_od_m].into_iter().enumerate() {
+            (self.h_end[k], self.dh_end[k]) =
+                smooth_floor(geom.clearance_at(x, lift_m, twist_rad), h_min);
+        }
+        // ID end: ghost on the left; the face's clearance is the mean of the end cell's
+        // and the flank end's (the midpoint of the two pressure points, as an inner face)
         let [p0, f0] = cells[0];
-        let h0 = self.h[0];
-        let (g0, dg0, dr0) = ghost_phi(bc.reservoir_id_m, h0);
-        let mut face = face_flux::<PARTIALS>(&end_id, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
-        face.d_oil[slot::HR] += face.d_oil[slot::FL] * dg0;
-        face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
+        let (h0, he) = (self.h[0], self.h_end[0]);
+        let (g0, dg0, dr0) = ghost_phi(bc.reservoir_id_m, he);
+        let hf = 0.5 * (he + h0);
+        let mut face = face_flux::<PARTIALS>(&end_id, bc.p_id, g0, p0, f0, hf, 0.5, 0.5);
+        face.d_oil[slot::HL] += face.d_oil[slot::FL] * dg0;
+        face.d_gas[slot::HL] += face.d_gas[slot::FL] * dg0;
         face.d_oil[slot::FL] *= dr0;
         face.d_gas[slot::FL] *= dr0;
         store_face::<PARTIALS>(&mut self.faces[0], face);
         // OD end: ghost on the right.
         let [pn, fnn] = cells[n - 1];
-        let hn = self.h[n - 1];
-        let (gn, dgn, drn) = ghost_phi(bc.reservoir_od_m, hn);
-        let mut face = face_flux::<PARTIALS>(&end_od, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
-        face.d_oil[slot::HL] += face.d_oil[slot::FR] * dgn;
-        face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
+        let (hn, he) = (self.h[n - 1], self.h_end[1]);
+        let (gn, dgn, drn) = ghost_phi(bc.reservoir_od_m, he);
+        let hf = 0.5 * (hn + he);
+        let mut face = face_flux::<PARTIALS>(&end_od, pn, fnn, bc.p_od, gn, hf, 0.5, 0.5);
+        face.d_oil[slot::HR] += face.d_oil[slot::FR] * dgn;
+        face.d_gas[slot::HR] += face.d_gas[slot::FR] * dgn;
         face.d_oil[slot::FR] *= drn;
         face.d_gas[slot::FR] *= drn;
         store_face::<PARTIALS>(&mut self.faces[n], face);
@@ -586,21 +604,25 @@ impl CellRows<'_> {
                 } else if let Some(c) = cols.od_pressure {
                     jac.add(row, c, dt * dr[slot::PR]);
                 }
-                // clearances of j-1, j, j+1 -> lift and twist
+                // clearances of j-1, j, j+1 (or the flank ends) -> lift and twist
                 if let Some((z_col, a_col)) = cols.pose {
                     let mut dz = 0.0;
                     let mut da = 0.0;
-                    let mut chain = |k: usize, v: f64| {
-                        let s = f.sign * dhs[k] * v;
+                    let mut chain = |dh: f64, x: f64, v: f64| {
+                        let s = f.sign * dh * v;
                         dz += s;
-                        da += s * xs[k];
+                        da += s * x;
                     };
-                    chain(j, st_h + dt * (dr[slot::HL] - dl[slot::HR]));
+                    chain(dhs[j], xs[j], st_h + dt * (dr[slot::HL] - dl[slot::HR]));
                     if j > 0 {
-                        chain(j - 1, -dt * dl[slot::HL]);
+                        chain(dhs[j - 1], xs[j - 1], -dt * dl[slot::HL]);
+                    } else {
+                        chain(fe.dh_end[0], f.x_id_m, -dt * dl[slot::HL]);
                     }
                     if j + 1 < n {
-                        chain(j + 1, dt * dr[slot::HR]);
+                        chain(dhs[j + 1], xs[j + 1], dt * dr[slot::HR]);
+                    } else {
+                        chain(fe.dh_end[1], f.x_od_m, dt * dr[slot::HR]);
                     }
                     jac.add(row, z_col, dz);
                     jac.add(row, a_col, da);

@@ -992,8 +992,9 @@ impl<'a> StepSystem<'a> {
             factor * d[slot::FR],
         );
         let s = factor * d[slot::HR] * f.sign * fe.dh[0];
-        jac.add(row, l.lift(ring), s);
-        jac.add(row, l.twist(ring), s * f.x_m[0]);
+        let e = factor * d[slot::HL] * f.sign * fe.dh_end[0];
+        jac.add(row, l.lift(ring), s + e);
+        jac.add(row, l.twist(ring), s * f.x_m[0] + e * f.x_id_m);
         if let Some(slope) = self.scratch[ring].id_reservoir_slope(side) {
             jac.add(row, l.groove_oil(ring), factor * d[slot::FL] * slope);
         }
@@ -1018,8 +1019,9 @@ impl<'a> StepSystem<'a> {
             factor * d[slot::FL],
         );
         let s = factor * d[slot::HL] * f.sign * fe.dh[n - 1];
-        jac.add(row, l.lift(ring), s);
-        jac.add(row, l.twist(ring), s * f.x_m[n - 1]);
+        let e = factor * d[slot::HR] * f.sign * fe.dh_end[1];
+        jac.add(row, l.lift(ring), s + e);
+        jac.add(row, l.twist(ring), s * f.x_m[n - 1] + e * f.x_od_m);
     }
 
     /// Outputs at state `y` (normally the converged end-of-step state).
