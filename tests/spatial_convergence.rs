@@ -1,0 +1,77 @@
+//! Spatial convergence of the per-cycle outputs: one cycle of the HD diesel baseline at 6,
+//! 12 and 24 cells per flank on the default grid (cells graded towards the flank ends, cut
+//! ends as faces: `physics::geometry::flank_faces`), and the observed order of the
+//! successive differences of the oil at every reservoir and of the blowby.
+//!
+//! A ring's oil error is measured against its largest reservoir flow (a flow near zero
+//! has no meaningful relative error), as the accuracy criteria do. With `E_n` the largest
+//! such difference between `n` and `2n` cells over the rings and reservoirs, the observed
+//! order is `log2(E_6 / E_12)`; the test fails if it drops below 1 (first order) or if
+//! the differences at 12 -> 24 cells grow beyond a fifth of the rings' flows, or the
+//! blowby's beyond 2 %. Measured (`cargo test --release --test spatial_convergence --
+//! --nocapture`): 0.538 and 0.104 of the ring's largest flow, order 2.37, blowby 9.9e-2
+//! and 5.2e-4; with equal cells (`solver.flank_grid_clustering` 0) 0.413 and 0.305, order
+//! 0.44, blowby 1.4e-2 and 8.9e-2, which fails. More in `docs/model.md`, "Spatial
+//! convergence".
+
+use std::path::Path;
+
+use ringpack::io::config::Config;
+use ringpack::io::trace::load_engine_cycle;
+use ringpack::run::accuracy::{record_cycles, CycleRecord};
+
+fn run(cells: usize) -> CycleRecord {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
+    let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    cfg.solver.cells_per_flank = cells;
+    let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
+    record_cycles(&cfg.ring_pack, &cfg.solver, &cycle, 0.25, 1.0, 1)
+        .unwrap_or_else(|e| panic!("{cells} cells: {e}"))
+        .remove(0)
+}
+
+/// Largest oil difference between two runs over the rings and reservoirs, each relative to
+/// its ring's largest reservoir flow in `fine`; and the blowby's relative difference.
+fn differences(coarse: &CycleRecord, fine: &CycleRecord) -> (f64, f64) {
+    let mut oil = 0.0f64;
+    for (c, f) in coarse.reservoir_oil_kg.iter().zip(&fine.reservoir_oil_kg) {
+        let largest = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in c.iter().zip(f) {
+            oil = oil.max((a - b).abs() / largest);
+        }
+    }
+    let blowby = (coarse.blowby_kg / fine.blowby_kg - 1.0).abs();
+    (oil, blowby)
+}
+
+#[test]
+fn per_cycle_oil_flows_converge_at_first_order_or_better() {
+    let runs: Vec<CycleRecord> = [6, 12, 24].into_iter().map(run).collect();
+    for (n, r) in [6, 12, 24].iter().zip(&runs) {
+        let mg: Vec<Vec<String>> = r
+            .reservoir_oil_kg
+            .iter()
+            .map(|ring| ring.iter().map(|v| format!("{:+.3}", v * 1e6)).collect())
+            .collect();
+        println!(
+            "{n:3} cells: blowby {:.4e} kg, oil [TOD, TID, BID, BOD] mg {mg:?}",
+            r.blowby_kg
+        );
+    }
+    let (oil_6, blowby_6) = differences(&runs[0], &runs[1]);
+    let (oil_12, blowby_12) = differences(&runs[1], &runs[2]);
+    let order = (oil_6 / oil_12).log2();
+    println!(
+        "oil: 6 -> 12 cells {oil_6:.4}, 12 -> 24 cells {oil_12:.4} of the ring's largest \
+         flow, observed order {order:.2}; blowby {blowby_6:.2e}, {blowby_12:.2e}"
+    );
+    assert!(
+        order >= 1.0,
+        "observed order of the oil flows {order:.2} (differences {oil_6:.4}, {oil_12:.4})"
+    );
+    assert!(
+        oil_12 < 0.2,
+        "12 -> 24 cells: {oil_12:.4} of the ring's largest flow"
+    );
+    assert!(blowby_12 < 0.02, "12 -> 24 cells: blowby {blowby_12:.2e}");
+}
