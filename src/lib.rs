@@ -36,7 +36,7 @@
 //!     local_error_tolerance: 1e-3,
 //!     flank_pressure_error_factor: 1.0,
 //!     jacobian_reuse: false,
-//!     flank_grid_clustering: 0.75,
+//!     flank_grid_clustering: 0.0,
 //! };
 //! let mut sim = Simulation::new(hd_diesel_pack(), &solver);
 //! let omega = 1800.0 / 60.0 * 2.0 * std::f64::consts::PI; // rad/s

@@ -1,6 +1,6 @@
 //! Spatial convergence of the per-cycle outputs: one cycle of the HD diesel baseline at 6,
-//! 12 and 24 cells per flank on the default grid (cells graded towards the flank ends, cut
-//! ends as faces: `physics::geometry::flank_faces`), and the observed order of the
+//! 12 and 24 cells per flank on the graded grid (cells graded towards the flank ends, cut
+//! ends as faces: `physics::geometry::flank_faces`, `solver.flank_grid_clustering` 0.75), and the observed order of the
 //! successive differences of the oil at every reservoir and of the blowby.
 //!
 //! A ring's oil error is measured against its largest reservoir flow (a flow near zero
@@ -18,12 +18,14 @@ use std::path::Path;
 
 use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
+use ringpack::physics::geometry::GRADED_FLANK_GRID_CLUSTERING;
 use ringpack::run::accuracy::{record_cycles, CycleRecord};
 
 fn run(cells: usize) -> CycleRecord {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = cells;
+    cfg.solver.flank_grid_clustering = GRADED_FLANK_GRID_CLUSTERING;
     let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
     record_cycles(&cfg.ring_pack, &cfg.solver, &cycle, 0.25, 1.0, 1)
         .unwrap_or_else(|e| panic!("{cells} cells: {e}"))

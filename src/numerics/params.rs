@@ -43,7 +43,7 @@ pub struct SolverParams {
     /// Grading of every flank's control volumes towards its ends, in [0, 1): 0 is a
     /// uniform grid; with `c` the end cells are about `1 - c` and the middle ones `1 + c`
     /// times the mean width (`physics::geometry::flank_faces`; cut ends are always faces).
-    /// Optional, `physics::geometry::DEFAULT_FLANK_GRID_CLUSTERING` if absent.
+    /// Optional, `physics::geometry::DEFAULT_FLANK_GRID_CLUSTERING` (0) if absent.
     #[serde(default = "default_clustering")]
     pub flank_grid_clustering: f64,
 }

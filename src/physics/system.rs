@@ -17,6 +17,8 @@ use super::flank::{
     cell_storage, flank_storage_into, floored_clearances, gas_conductance, slot, smooth_floor,
     CellRows, FlankBoundary, FlankColumns, FlankEval, FlankFluids, PHI_SLACK,
 };
+#[cfg(test)]
+use super::geometry::GRADED_FLANK_GRID_CLUSTERING;
 use super::geometry::{land_volume_m3, FlankGrid, RingGeometry, DEFAULT_FLANK_GRID_CLUSTERING};
 use super::layout::{Layout, Region, Side};
 use super::params::{Reservoirs, RingPackParams};
@@ -1316,8 +1318,12 @@ mod tests {
             for r in params.rings.iter_mut() {
                 r.inner_reservoirs_follow_groove_oil = follow;
             }
-            // the default grid (graded, cut ends as faces) and equal cells
-            let graded = RingPack::new(params.clone(), 6);
+            // a graded grid (cut ends as faces) and equal cells
+            let grid = FlankGrid {
+                cells: 6,
+                clustering: GRADED_FLANK_GRID_CLUSTERING,
+            };
+            let graded = RingPack::on_grid(params.clone(), grid);
             let f = &graded.rings[0].lower;
             assert!(f.dx_m[0] < 0.5 * f.dx_m[2], "not graded: {:?}", f.dx_m);
             check_jacobian(&graded);
