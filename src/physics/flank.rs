@@ -22,8 +22,13 @@
 //! fraction upwinded, which it is.
 //!
 //! Boundaries: the pressure point of the adjacent region sits at the flank end, half a
-//! cell from the end cell's centre (`d = dx/2`); the ghost's oil fraction is
-//! `min(1, h_res / h_end)` (eqs. 2.33-2.36), and its clearance is the end cell's.
+//! cell from the end cell's centre (`d = dx/2`); the ghost's clearance `h_end` is the
+//! clearance at the flank end, its oil fraction `min(1, h_res / h_end)` (eqs. 2.33-2.36),
+//! and the end face's clearance the mean of the end cell's and `h_end`.
+//!
+//! Cells may have different widths (`FlankGeometry::dx_m`, graded towards the flank ends
+//! by `physics::geometry::flank_faces`): every storage term uses its cell's width and
+//! every face its own `d`.
 //!
 //! Cavitation (closure): with `oil.cavitation.model: gas_release` each cell's gas row also
 //! gains the gas its oil releases below the release pressure ([`GasRelease::source`]).
@@ -95,8 +100,9 @@ pub fn floored_clearances(
 /// pressure and oil fraction and to the floored clearances of the adjacent real cells.
 /// At an end face (face 0 and face N of a flank) the ghost side's oil-fraction slot
 /// ([`slot::FL`] at the ID end, [`slot::FR`] at the OD end) holds the partial with respect
-/// to that end's reservoir height instead (per m); the ghost's dependence on the end
-/// cell's clearance is folded into the cell's clearance slot.
+/// to that end's reservoir height instead (per m), and its clearance slot ([`slot::HL`] /
+/// [`slot::HR`]) the partial with respect to the floored clearance at the flank end
+/// ([`FlankEval::h_end`]), the ghost's dependence on it included.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Face {
     /// Oil volume flux towards +x (the OD), m^2/s per unit circumference.
@@ -177,6 +183,18 @@ fn smooth_positive(x: f64) -> (f64, f64) {
 struct FaceCoefficients {
     oil: f64,
     gas: f64,
+}
+
+impl FaceCoefficients {
+    /// The coefficients of a face whose pressure points are `1 / inv_d` apart, from those
+    /// of unit distance (`self`).
+    #[inline(always)]
+    fn at_inverse_distance(&self, inv_d: f64) -> Self {
+        Self {
+            oil: self.oil * inv_d,
+            gas: self.gas * inv_d,
+        }
+    }
 }
 
 impl FlankFluids {
@@ -271,6 +289,10 @@ pub struct FlankEval {
     pub h: Vec<f64>,
     /// d(floored)/d(raw) at each cell.
     pub dh: Vec<f64>,
+    /// Floored clearance at the ID and the OD end of the flank, m (the ghosts' clearance).
+    pub h_end: [f64; 2],
+    /// d(floored)/d(raw) at the ID and the OD end.
+    pub dh_end: [f64; 2],
     /// Faces 0..=N: face 0 at the ID end, face N at the OD end. Their partials are those
     /// of the last evaluation with partials (see [`FlankEval::evaluate`]).
     pub faces: Vec<Face>,
@@ -350,33 +372,45 @@ impl FlankEval {
             *h_raw = raw;
             (*h, *dh) = smooth_floor(raw, h_min);
         }
-        let dx = geom.dx_m;
-        let inner = fluids.face_coefficients(dx);
-        let end = fluids.face_coefficients(0.5 * dx);
+        // per face, the distance between its two pressure points (the grid may be graded)
+        let unit = fluids.face_coefficients(1.0);
+        let inv_d = &geom.inv_pitch_per_m[..=n];
         let inner_faces = &mut self.faces[1..n];
-        for ((c, h), out) in cells.windows(2).zip(self.h.windows(2)).zip(inner_faces) {
+        let inner = cells.windows(2).zip(self.h.windows(2)).zip(&inv_d[1..n]);
+        for (((c, h), &inv), out) in inner.zip(inner_faces) {
             let ([pl, fl], [pr, fr]) = (c[0], c[1]);
             let hf = 0.5 * (h[0] + h[1]);
-            let face = face_flux::<PARTIALS>(&inner, pl, fl, pr, fr, hf, 0.5, 0.5);
+            let k = unit.at_inverse_distance(inv);
+            let face = face_flux::<PARTIALS>(&k, pl, fl, pr, fr, hf, 0.5, 0.5);
             store_face::<PARTIALS>(out, face);
         }
-        // ID end: ghost on the left.
+        let end_id = unit.at_inverse_distance(inv_d[0]);
+        let end_od = unit.at_inverse_distance(inv_d[n]);
+        // the floored clearance at the two flank ends (the ghosts' clearance)
+        for (k, x) in [geom.x_id_m, geom.x_od_m].into_iter().enumerate() {
+            (self.h_end[k], self.dh_end[k]) =
+                smooth_floor(geom.clearance_at(x, lift_m, twist_rad), h_min);
+        }
+        // ID end: ghost on the left; the face's clearance is the mean of the end cell's
+        // and the flank end's (the midpoint of the two pressure points, as an inner face)
         let [p0, f0] = cells[0];
-        let h0 = self.h[0];
-        let (g0, dg0, dr0) = ghost_phi(bc.reservoir_id_m, h0);
-        let mut face = face_flux::<PARTIALS>(&end, bc.p_id, g0, p0, f0, h0, 0.0, 1.0);
-        face.d_oil[slot::HR] += face.d_oil[slot::FL] * dg0;
-        face.d_gas[slot::HR] += face.d_gas[slot::FL] * dg0;
+        let (h0, he) = (self.h[0], self.h_end[0]);
+        let (g0, dg0, dr0) = ghost_phi(bc.reservoir_id_m, he);
+        let hf = 0.5 * (he + h0);
+        let mut face = face_flux::<PARTIALS>(&end_id, bc.p_id, g0, p0, f0, hf, 0.5, 0.5);
+        face.d_oil[slot::HL] += face.d_oil[slot::FL] * dg0;
+        face.d_gas[slot::HL] += face.d_gas[slot::FL] * dg0;
         face.d_oil[slot::FL] *= dr0;
         face.d_gas[slot::FL] *= dr0;
         store_face::<PARTIALS>(&mut self.faces[0], face);
         // OD end: ghost on the right.
         let [pn, fnn] = cells[n - 1];
-        let hn = self.h[n - 1];
-        let (gn, dgn, drn) = ghost_phi(bc.reservoir_od_m, hn);
-        let mut face = face_flux::<PARTIALS>(&end, pn, fnn, bc.p_od, gn, hn, 1.0, 0.0);
-        face.d_oil[slot::HL] += face.d_oil[slot::FR] * dgn;
-        face.d_gas[slot::HL] += face.d_gas[slot::FR] * dgn;
+        let (hn, he) = (self.h[n - 1], self.h_end[1]);
+        let (gn, dgn, drn) = ghost_phi(bc.reservoir_od_m, he);
+        let hf = 0.5 * (hn + he);
+        let mut face = face_flux::<PARTIALS>(&end_od, pn, fnn, bc.p_od, gn, hf, 0.5, 0.5);
+        face.d_oil[slot::HR] += face.d_oil[slot::FR] * dgn;
+        face.d_gas[slot::HR] += face.d_gas[slot::FR] * dgn;
         face.d_oil[slot::FR] *= drn;
         face.d_gas[slot::FR] *= drn;
         store_face::<PARTIALS>(&mut self.faces[n], face);
@@ -573,8 +607,8 @@ pub fn flank_storage_into(
     let (ys, _) = cells.as_chunks::<2>();
     let (ss, _) = out.as_chunks_mut::<2>();
     let h = floored_clearances(geom, lift_m, twist_rad, h_min_m);
-    for ((h, [p, phi]), s) in h.zip(ys).zip(ss) {
-        let (oil, gas) = cell_storage(geom.dx_m, h, *p, *phi, rt_j_per_kg);
+    for (((h, [p, phi]), s), &dx) in h.zip(ys).zip(ss).zip(&geom.dx_m) {
+        let (oil, gas) = cell_storage(dx, h, *p, *phi, rt_j_per_kg);
         *s = [gas, oil];
     }
 }
@@ -596,7 +630,6 @@ impl CellRows<'_> {
         let dt = self.dt_s;
         let rt = self.rt_j_per_kg;
         let n = f.cells();
-        let dx = f.dx_m;
         let range = cols.cells.clone();
         assert_eq!(
             range.len(),
@@ -613,8 +646,9 @@ impl CellRows<'_> {
             .zip(hs)
             .zip(rs)
             .zip(&fe.h)
-            .zip(fe.faces.windows(2));
-        for (((([pj, phij], hist), row), &h), face) in cells {
+            .zip(fe.faces.windows(2))
+            .zip(&f.dx_m);
+        for ((((([pj, phij], hist), row), &h), face), &dx) in cells {
             let (fl, fr) = (&face[0], &face[1]);
             let (s_oil, s_gas) = cell_storage(dx, h, *pj, *phij, rt);
             row[1] = s_oil - hist[1] + dt * (fr.oil - fl.oil);
@@ -630,11 +664,12 @@ impl CellRows<'_> {
         // every per-cell slice cut to its length here, so that the reads below at j - 1,
         // j and j + 1 (each behind its test) check no bound
         let (ys, hs, dhs, xs) = (&ys[..n], &fe.h[..n], &fe.dh[..n], &f.x_m[..n]);
+        let dxs = &f.dx_m[..n];
         let faces = &fe.faces[..=n];
         for j in 0..n {
             let (col_p, col_f) = col(j);
             let [pj, phij] = ys[j];
-            let h = hs[j];
+            let (h, dx) = (hs[j], dxs[j]);
             let fl = &faces[j];
             let fr = &faces[j + 1];
             let (row_o, row_g) = (col_f, col_p);
@@ -686,21 +721,25 @@ impl CellRows<'_> {
                         jac.add(row, c, -dt * src[4] * rel.d_od);
                     }
                 }
-                // clearances of j-1, j, j+1 -> lift and twist
+                // clearances of j-1, j, j+1 (or the flank ends) -> lift and twist
                 if let Some((z_col, a_col)) = cols.pose {
                     let mut dz = 0.0;
                     let mut da = 0.0;
-                    let mut chain = |k: usize, v: f64| {
-                        let s = f.sign * dhs[k] * v;
+                    let mut chain = |dh: f64, x: f64, v: f64| {
+                        let s = f.sign * dh * v;
                         dz += s;
-                        da += s * xs[k];
+                        da += s * x;
                     };
-                    chain(j, st_h + dt * (dr[slot::HL] - dl[slot::HR]));
+                    chain(dhs[j], xs[j], st_h + dt * (dr[slot::HL] - dl[slot::HR]));
                     if j > 0 {
-                        chain(j - 1, -dt * dl[slot::HL]);
+                        chain(dhs[j - 1], xs[j - 1], -dt * dl[slot::HL]);
+                    } else {
+                        chain(fe.dh_end[0], f.x_id_m, -dt * dl[slot::HL]);
                     }
                     if j + 1 < n {
-                        chain(j + 1, dt * dr[slot::HR]);
+                        chain(dhs[j + 1], xs[j + 1], dt * dr[slot::HR]);
+                    } else {
+                        chain(fe.dh_end[1], f.x_od_m, dt * dr[slot::HR]);
                     }
                     jac.add(row, z_col, dz);
                     jac.add(row, a_col, da);
@@ -866,21 +905,22 @@ impl FlankProblem {
 
     /// Scales of the unknowns (`p_ref`, 1) and of the rows, with `p_ref` the larger end
     /// pressure and `h_ref` the largest clearance at the end pose: each row's scale is the
-    /// larger of its storage scale (`dx h_ref`, `dx h_ref p_ref / (R T)`) and `dt` times
-    /// the flux of a face with clearance `h_ref` and pressure difference `p_ref`, so that
-    /// one tolerance fits both a short transient step and a long step to steady state.
+    /// larger of its storage scale (`dx h_ref`, `dx h_ref p_ref / (R T)`, `dx` the cell's
+    /// width) and `dt` times the flux of a face `dx` long with clearance `h_ref` and
+    /// pressure difference `p_ref`, so that one tolerance fits both a short transient step
+    /// and a long step to steady state.
     pub fn scales_into(&self, unknown: &mut [f64], residual: &mut [f64]) {
         let g = &self.geometry;
-        let dx = g.dx_m;
         let rt = self.fluids.rt_j_per_kg;
         let p_ref = self.boundary.p_id.max(self.boundary.p_od);
         let pose = &self.pose;
         let h_ref = floored_clearances(g, pose.lift_m, pose.twist_rad, self.min_clearance_m)
             .fold(0.0, f64::max);
         let h3 = h_ref * h_ref * h_ref;
-        let oil_flux = h3 * p_ref / (12.0 * self.fluids.oil_viscosity_pa_s * dx);
-        let gas_flux = h3 * p_ref * p_ref / (24.0 * self.fluids.gas_viscosity_pa_s * rt * dx);
         for j in 0..g.cells() {
+            let dx = g.dx_m[j];
+            let oil_flux = h3 * p_ref / (12.0 * self.fluids.oil_viscosity_pa_s * dx);
+            let gas_flux = h3 * p_ref * p_ref / (24.0 * self.fluids.gas_viscosity_pa_s * rt * dx);
             unknown[Self::pressure_col(j)] = p_ref;
             unknown[Self::oil_fraction_col(j)] = 1.0;
             residual[Self::oil_fraction_col(j)] = (dx * h_ref).max(self.dt_s * oil_flux);
@@ -926,14 +966,26 @@ mod tests {
 
     #[test]
     fn flank_problem_jacobian_matches_finite_differences() {
+        // tapered flank, partial films, one reservoir shallower than the clearance, on
+        // equal cells and on cells graded towards the ends
+        let uniform = FlankGeometry::plain(Side::Lower, -2e-3, 1.5e-3, 6, 2e-6, 1e-3);
+        check_flank_problem_jacobian(uniform);
+        let grid = crate::physics::geometry::FlankGrid {
+            cells: 6,
+            clustering: 0.75,
+        };
+        let graded = FlankGeometry::graded(Side::Lower, -2e-3, 1.5e-3, grid, 2e-6, 1e-3);
+        assert!(graded.dx_m[0] < 0.5 * graded.dx_m[3], "{:?}", graded.dx_m);
+        check_flank_problem_jacobian(graded);
+    }
+
+    fn check_flank_problem_jacobian(geom: FlankGeometry) {
         use crate::physics::assembly::{DenseSink, NoJacobian};
         let fluids = FlankFluids {
             oil_viscosity_pa_s: 0.01,
             gas_viscosity_pa_s: 2e-5,
             rt_j_per_kg: 287.0 * 450.0,
         };
-        // tapered flank, partial films, one reservoir shallower than the clearance
-        let geom = FlankGeometry::plain(Side::Lower, -2e-3, 1.5e-3, 6, 2e-6, 1e-3);
         let bc = FlankBoundary {
             p_id: 2.5e5,
             p_od: 1.2e5,
