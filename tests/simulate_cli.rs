@@ -306,6 +306,8 @@ fn bench_accuracy_runs_the_reference_it_is_given() {
             "esdirk4",
             "--reference-tolerance",
             "1e-5",
+            "--reference-cells-factor",
+            "2",
             "--config",
         ])
         .arg(config_path())
@@ -314,11 +316,117 @@ fn bench_accuracy_runs_the_reference_it_is_given() {
     let stdout = String::from_utf8_lossy(&run.stdout);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{stdout}\n{stderr}");
-    assert!(
-        stdout.contains("against the reference (Esdirk4, local error 1e-5"),
-        "{stdout}"
+    for what in [
+        "reference: Esdirk4, local error 1e-5, 8 cells per flank (the run's 4)",
+        "reference's own error: the larger of its differences from itself at local error 1e-6 and at 16 cells",
+        "cycle 1 against the reference",
+        "top TOD oil",
+        "groove_1 peak angle",
+        "ref. 1 time",
+    ] {
+        assert!(stdout.contains(what), "no `{what}` in\n{stdout}");
+    }
+}
+
+/// Run `simulate --until-periodic` at 6 cells with `args`; the parsed summary.json.
+fn simulate_until_periodic(name: &str, args: &[&str]) -> serde_json::Value {
+    let out = fresh_dir(name);
+    let run = Command::new(RINGPACK)
+        .args([
+            "simulate",
+            "--until-periodic",
+            "-p",
+            "solver.cells_per_flank=6",
+        ])
+        .args(args)
+        .arg("--config")
+        .arg(config_path())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run ringpack");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stdout}\n{stderr}");
+    assert!(stdout.contains("periodic "), "{stdout}");
+    assert!(stdout.contains("groove drift"), "{stdout}");
+    let json = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&json).expect("valid JSON")
+}
+
+#[test]
+fn simulate_until_periodic_stops_at_the_periodic_state_and_says_so() {
+    // a loose tolerance (5 % per figure, 10 % of the largest flow on oil, 5 deg)
+    let s = simulate_until_periodic(
+        "simulate_until_periodic",
+        &["--max-cycles", "8", "--periodic-tolerance", "0.05"],
     );
-    assert!(stdout.contains("ring lift"), "{stdout}");
+    assert_eq!(s["periodic"], true, "{s:#}");
+    let run = number(&s["cycles_run"], "cycles_run");
+    assert!((2.0..=8.0).contains(&run), "{run}");
+    assert_eq!(s["cycles"], s["cycles_run"]);
+    assert_eq!(number(&s["periodic_tolerance"], "tolerance"), 0.05);
+    let c = &s["last_cycle_change"];
+    assert!(c["figure"].as_str().is_some_and(|f| !f.is_empty()), "{c}");
+    assert_eq!(number(&c["cycle"], "cycle"), run);
+    assert!(
+        number(&c["change"], "change") <= number(&c["limit"], "limit"),
+        "{c}"
+    );
+    assert!(number(&c["ratio"], "ratio") <= 1.0, "{c}");
+    let drift = s["oil_inventory"].as_array().expect("oil_inventory");
+    let names: Vec<&str> = drift.iter().filter_map(|g| g["ring"].as_str()).collect();
+    assert_eq!(names, ["top", "second", "oil_control"]);
+    for g in drift {
+        number(&g["drift_kg_per_cycle"], "drift");
+        number(&g["groove_oil_kg"], "groove oil");
+        number(&g["drift_of_largest_flow"], "drift of flow");
+        number(&g["flank_oil_kg"], "flank oil");
+        // periodic: the flanks change by at most the oil limit of the ring's largest flow
+        assert!(
+            number(&g["flank_change_of_largest_flow"], "flank change").abs() <= 0.1,
+            "{g}"
+        );
+    }
+}
+
+#[test]
+fn simulate_until_periodic_reaches_max_cycles_at_a_tolerance_it_cannot_meet() {
+    let s = simulate_until_periodic(
+        "simulate_until_periodic_max",
+        &["--max-cycles", "2", "--periodic-tolerance", "1e-9"],
+    );
+    assert_eq!(s["periodic"], false, "{s:#}");
+    assert_eq!(s["cycles_run"], 2);
+    let c = &s["last_cycle_change"];
+    assert!(number(&c["ratio"], "ratio") > 1.0, "{c}");
+}
+
+#[test]
+fn until_periodic_options_are_checked() {
+    for (args, what) in [
+        (&["--until-periodic", "--cycles", "3"][..], "--cycles"),
+        (&["--max-cycles", "3"][..], "--until-periodic"),
+        (
+            &["--until-periodic", "--periodic-tolerance", "0"][..],
+            "(0, 1)",
+        ),
+        (
+            &["--until-periodic", "--max-cycles", "1"][..],
+            "--max-cycles",
+        ),
+    ] {
+        let run = Command::new(RINGPACK)
+            .arg("simulate")
+            .args(args)
+            .arg("--config")
+            .arg(config_path())
+            .output()
+            .expect("run ringpack");
+        assert_eq!(run.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(stderr.contains(what), "{args:?}: {stderr}");
+    }
 }
 
 #[test]

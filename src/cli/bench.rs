@@ -9,9 +9,9 @@ use clap::Args;
 
 use super::{samples_per_cycle, CliError, Model, ModelArgs};
 use crate::numerics::newton::{LinearSolverKind, NewtonStats};
-use crate::numerics::params::{SolverParams, TimeScheme};
+use crate::numerics::params::TimeScheme;
 use crate::numerics::stepper::StepStats;
-use crate::run::accuracy::{record_cycles, reference_solver, Accuracy, Limits};
+use crate::run::accuracy::{check, reference_solver, Reference};
 use crate::run::offline::run_samples;
 use crate::run::simulation::Simulation;
 
@@ -35,10 +35,11 @@ pub struct BenchArgs {
     /// last two (to measure what the extrapolation saves).
     #[arg(long)]
     pub no_extrapolation: bool,
-    /// Also run the reference (ESDIRK4, local error 1e-8, steps <= 0.05 deg, same cells)
-    /// over the warm-up and first timed cycle and print how far this setting's results
-    /// are from it, against the criteria of issue 5: every cycle on one line, the last
-    /// in full.
+    /// Also run a reference converged in space and in time (ESDIRK4, local error 1e-8,
+    /// steps <= 0.05 deg, `--reference-cells-factor` times the cells) and the reference
+    /// refined once more in time and once in space (its own error), over the warm-up and
+    /// first timed cycle, and print how far this setting's per-cycle outputs are from it:
+    /// every cycle on one line, the last in full.
     #[arg(long)]
     pub accuracy: bool,
     /// With `--accuracy`: the reference's time scheme instead of `esdirk4`, spelled as
@@ -49,7 +50,18 @@ pub struct BenchArgs {
     /// With `--accuracy`: the reference's local error tolerance instead of 1e-8.
     #[arg(long, value_name = "TOL", value_parser = parse_tolerance, requires = "accuracy")]
     pub reference_tolerance: Option<f64>,
+    /// With `--accuracy`: the reference's cells per flank as a multiple of the run's.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_REFERENCE_CELLS_FACTOR,
+          value_parser = clap::value_parser!(u32).range(1..=16), requires = "accuracy")]
+    pub reference_cells_factor: u32,
+    /// With `--accuracy`: skip the reference's two refinements (its own error is then not
+    /// shown; a quicker check).
+    #[arg(long, requires = "accuracy")]
+    pub no_reference_convergence: bool,
 }
+
+/// The reference's cells per flank as a multiple of the run's, by default.
+pub const DEFAULT_REFERENCE_CELLS_FACTOR: u32 = 4;
 
 /// A time scheme as `solver.time_scheme` spells it.
 fn parse_time_scheme(s: &str) -> Result<TimeScheme, String> {
@@ -302,84 +314,43 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let report = bench(&model, args.warmup, args.cycles, options)?;
     print!("{}", report.render());
     if args.accuracy {
-        let mut reference = reference_solver(&model.config.solver);
+        let mut solver = reference_solver(&model.config.solver);
         if let Some(scheme) = args.reference_scheme {
-            reference.time_scheme = scheme;
+            solver.time_scheme = scheme;
         }
         if let Some(tol) = args.reference_tolerance {
-            reference.local_error_tolerance = tol;
+            solver.local_error_tolerance = tol;
         }
+        let reference = Reference {
+            solver,
+            cells_factor: args.reference_cells_factor as usize,
+            convergence: !args.no_reference_convergence,
+        };
         print!("{}", accuracy_report(&model, args.warmup + 1, &reference)?);
     }
     Ok(())
 }
 
-/// Compare cycles 1 ..= `cycles` of `model` as configured with a run of `reference`
-/// (normally [`reference_solver`] of the configured solver): one line per cycle where
-/// there is more than one, then the last cycle in full.
+/// Compare cycles 1 ..= `cycles` of `model` as configured with `reference` (normally
+/// [`reference_solver`] of the configured solver at a multiple of its cells): one line
+/// per cycle, then the last cycle in full.
 pub fn accuracy_report(
     model: &Model,
     cycles: u32,
-    reference: &SolverParams,
+    reference: &Reference,
 ) -> Result<String, CliError> {
     let c = &model.config;
     let interval = c.output.input_interval_deg;
-    // record at 1 deg, or at the input interval where that is coarser
-    let every = interval.max(1.0);
-    let reference_interval = interval.min(0.25);
-    let fail = |what: &str, e: crate::run::simulation::SimError| {
-        CliError::Accuracy(format!("the {what} run failed: {e}"))
-    };
-    let reference_runs = record_cycles(
-        &c.ring_pack,
-        reference,
-        &model.cycle,
-        reference_interval,
-        every,
-        cycles,
-    )
-    .map_err(|e| fail("reference", e))?;
-    let runs = record_cycles(
+    let report = check(
         &c.ring_pack,
         &c.solver,
         &model.cycle,
         interval,
-        every,
         cycles,
+        reference,
     )
-    .map_err(|e| fail("configured", e))?;
-    let accs = reference_runs
-        .iter()
-        .zip(&runs)
-        .map(|(r, x)| Accuracy::compare(r, x))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| CliError::Accuracy(e.to_string()))?;
-    let limits = Limits::ISSUE_5;
-    let mut s = String::new();
-    if accs.len() > 1 {
-        s += "accuracy of every cycle against the reference (* beyond the limit)\n";
-        s += &format!(
-            "  cycle{:>14}{:>14}{:>14}{:>11}{:>11}\n",
-            "lift (um)", "twist/range", "pressure/peak", "blowby", "oil"
-        );
-        for (i, a) in accs.iter().enumerate() {
-            s += &format!("  cycle {:<3}{}\n", i + 1, a.row(&limits));
-        }
-    }
-    let (last, run, reference_run) = (
-        accs.last().expect("at least one cycle"),
-        runs.last().expect("at least one cycle"),
-        reference_runs.last().expect("at least one cycle"),
-    );
-    s += &format!(
-        "accuracy of cycle {cycles} against the reference ({:?}, local error {:e}: {} steps vs {}; inputs every {reference_interval} deg)\n{}",
-        reference.time_scheme,
-        reference.local_error_tolerance,
-        run.steps,
-        reference_run.steps,
-        last.render(&limits)
-    );
-    Ok(s)
+    .map_err(|(what, e)| CliError::Accuracy(format!("the {what} run failed: {e}")))?;
+    Ok(report.render())
 }
 
 #[cfg(test)]

@@ -17,8 +17,10 @@ use super::{samples_per_cycle, CliError, Model, ModelArgs};
 use crate::io::output::{
     write_summary_json, OutputError, ProfileWriter, TimeSeriesRow, TimeSeriesWriter,
 };
+use crate::run::figures::FigureRecorder;
 use crate::run::offline::run_samples;
-use crate::run::simulation::Simulation;
+use crate::run::periodic::{PeriodicCheck, DEFAULT_MAX_CYCLES, DEFAULT_TOLERANCE};
+use crate::run::simulation::{Advance, InputSample, Simulation};
 use crate::run::summary::{
     cycle_angle_deg, cycle_index, groove_oil_excursion_cause, CycleStats, CycleSummary, RunSummary,
 };
@@ -30,11 +32,73 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Number of engine cycles (720 deg each).
-    #[arg(long, value_name = "N", default_value_t = 3)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 3,
+        conflicts_with = "until_periodic"
+    )]
     pub cycles: u32,
+    /// Run until the periodic state (docs/model.md, "Periodic state"): until the
+    /// cycle-to-cycle change of every per-cycle output and the flank oil inventory's
+    /// change against the net flows are within `--periodic-tolerance`, or
+    /// `--max-cycles`. `summary.json` says which (`periodic`, `cycles_run`).
+    #[arg(long)]
+    pub until_periodic: bool,
+    /// With `--until-periodic`: the most cycles to run.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_CYCLES, requires = "until_periodic",
+          value_parser = clap::value_parser!(u32).range(2..))]
+    pub max_cycles: u32,
+    /// With `--until-periodic`: the tolerance, a fraction (0.01 makes the limits those of
+    /// `ringpack bench --accuracy`: 1 % per figure, oil 2 % of the ring's largest flow,
+    /// 1 deg, 0.1 um; smaller values scale them all down).
+    #[arg(long, value_name = "X", default_value_t = DEFAULT_TOLERANCE, requires = "until_periodic",
+          value_parser = parse_periodic_tolerance)]
+    pub periodic_tolerance: f64,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out/")]
     pub out: PathBuf,
+}
+
+/// A positive, finite tolerance below 1.
+pub fn parse_periodic_tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 && t < 1.0 => Ok(t),
+        _ => Err(format!("`{s}` is not a number in (0, 1)")),
+    }
+}
+
+/// How long [`run_to_dir`] runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunLength {
+    /// This many cycles (at least one).
+    Cycles(u32),
+    /// Until the periodic test of [`crate::run::periodic`] passes at `tolerance`, at most
+    /// `max_cycles` cycles.
+    UntilPeriodic {
+        /// The most cycles.
+        max_cycles: u32,
+        /// The tolerance of [`PeriodicCheck`].
+        tolerance: f64,
+    },
+}
+
+impl RunLength {
+    /// The most cycles the run can take.
+    pub fn max_cycles(&self) -> u32 {
+        match *self {
+            RunLength::Cycles(n) => n,
+            RunLength::UntilPeriodic { max_cycles, .. } => max_cycles,
+        }
+    }
+
+    /// The tolerance of the periodic test (reported for a fixed length too).
+    pub fn tolerance(&self) -> f64 {
+        match *self {
+            RunLength::Cycles(_) => DEFAULT_TOLERANCE,
+            RunLength::UntilPeriodic { tolerance, .. } => tolerance,
+        }
+    }
 }
 
 /// Sample offsets within a cycle at which profiles are taken: the first sample at or
@@ -71,17 +135,29 @@ pub struct RunOutcome {
     pub simulation: Simulation,
 }
 
-/// Run `model` for `cycles` cycles and write `timeseries.csv`, `profiles.csv` and
+/// A flank profile held back until its cycle is known to be written.
+struct HeldProfile {
+    sample: InputSample,
+    state: Vec<f64>,
+    cycle: i64,
+    angle_deg: f64,
+    /// Whether it is the cycle's end sample (written for the run's last cycle only).
+    at_end: bool,
+}
+
+/// Run `model` for `length` and write `timeseries.csv`, `profiles.csv` and
 /// `summary.json` into `out` (created if missing). Profiles are written for the last
-/// cycle and for every cycle (0-based) in `profile_cycles`.
+/// cycle and for every cycle (0-based) in `profile_cycles`. Every cycle's figures go to a
+/// [`PeriodicCheck`]; its report is in the summary (`periodic`, `cycles_run`, ...).
 pub fn run_to_dir(
     model: &Model,
-    cycles: u32,
+    length: RunLength,
     out: &Path,
     profile_cycles: &[u32],
     progress: &RunProgress,
 ) -> Result<RunOutcome, CliError> {
-    if cycles == 0 {
+    let max_cycles = length.max_cycles();
+    if max_cycles == 0 {
         return Err(CliError::Usage("--cycles must be at least 1".into()));
     }
     let Model { config, cycle } = model;
@@ -92,33 +168,31 @@ pub fn run_to_dir(
     let interval = config.output.input_interval_deg;
     let per_cycle = samples_per_cycle(interval);
     let every = ((config.output.output_interval_deg / interval).round() as u64).max(1);
-    let total = per_cycle * cycles as u64;
     let offsets = profile_offsets(&config.output.profile_crank_angles_deg, interval, per_cycle);
-    let mut profile_starts: Vec<u64> = profile_cycles
-        .iter()
-        .filter(|&&c| c < cycles)
-        .chain(std::iter::once(&(cycles - 1)))
-        .map(|&c| c as u64 * per_cycle)
-        .collect();
-    profile_starts.sort_unstable();
-    profile_starts.dedup();
 
     let mut sim = Simulation::new(config.ring_pack.clone(), &config.solver);
     let mut series = TimeSeriesWriter::create(&out.join("timeseries.csv"), &sim.pack)?;
     let mut profiles = ProfileWriter::create(&out.join("profiles.csv"))?;
 
     let mut stats: Option<CycleStats> = None;
+    let mut figures: Option<FigureRecorder> = None;
+    let mut check = PeriodicCheck::new(length.tolerance());
     let mut last: Option<CycleSummary> = None;
     let mut cycle_start_totals = sim.totals.clone();
-    let mut wall = Vec::with_capacity(cycles as usize);
+    let mut wall = Vec::with_capacity(max_cycles as usize);
     let mut timer = Instant::now();
     let mut write_error: Option<OutputError> = None;
+    let mut held: Vec<HeldProfile> = Vec::new();
+    // set by the sample closure, read between cycles
+    let stop = std::cell::Cell::new(false);
+    let failed = std::cell::Cell::new(false);
 
-    let result = run_samples(&mut sim, cycle, interval, 0..total + 1, |k, s, adv, sim| {
+    let mut on_sample = |k: u64, s: &InputSample, adv: &Advance, sim: &Simulation| {
         if write_error.is_some() {
             return;
         }
         let obs = &adv.observation;
+        let c = k / per_cycle;
         if k % per_cycle == 0 {
             if let Some(mut st) = stats.take() {
                 st.add(s, obs);
@@ -126,11 +200,28 @@ pub fn run_to_dir(
                 let secs = timer.elapsed().as_secs_f64();
                 timer = Instant::now();
                 wall.push(secs);
-                let done = wall.len();
+                let done = wall.len() as u32;
+                let mut periodic = false;
+                if let Some(mut f) = figures.take() {
+                    f.add(s, obs);
+                    periodic = check.push(&f.finish(sim));
+                }
+                stop.set(match length {
+                    RunLength::Cycles(n) => done >= n,
+                    RunLength::UntilPeriodic { max_cycles, .. } => periodic || done >= max_cycles,
+                });
                 if progress.cycle_lines {
+                    let change = check.last_change().map_or(String::new(), |ch| {
+                        format!(
+                            ", largest change {} {} ({:.3} of its limit)",
+                            ch.figure,
+                            ch.group.show_error(ch.change),
+                            ch.ratio
+                        )
+                    });
                     eprintln!(
-                        "{}cycle {done}/{cycles}: {secs:.2} s wall, {} steps ({} rejected), \
-                             blowby {:.3} L/min",
+                        "{}cycle {done}/{max_cycles}: {secs:.2} s wall, {} steps ({} rejected), \
+                             blowby {:.3} L/min{change}",
                         progress.label,
                         summary.steps,
                         summary.rejected_steps,
@@ -138,13 +229,52 @@ pub fn run_to_dir(
                     );
                 }
                 last = Some(summary);
+                // the closing cycle's profiles: its end sample, then all of them if the
+                // cycle is the last or asked for
+                if offsets.binary_search(&per_cycle).is_ok() {
+                    held.push(HeldProfile {
+                        sample: *s,
+                        state: sim.state.clone(),
+                        cycle: (c - 1) as i64,
+                        angle_deg: per_cycle as f64 * interval,
+                        at_end: true,
+                    });
+                }
+                let asked = profile_cycles.contains(&((c - 1) as u32));
+                if stop.get() || asked {
+                    for h in held.drain(..).filter(|h| stop.get() || !h.at_end) {
+                        if let Err(e) = profiles.write_profiles(
+                            &sim.pack,
+                            &h.state,
+                            &h.sample,
+                            h.cycle,
+                            h.angle_deg,
+                        ) {
+                            write_error = Some(e);
+                            failed.set(true);
+                            return;
+                        }
+                    }
+                }
+                held.clear();
             }
             cycle_start_totals = sim.totals.clone();
-            if k < total {
+            if !stop.get() {
                 stats = Some(CycleStats::start(sim, s, obs));
+                figures = Some(FigureRecorder::start(sim, s, obs, 0.0));
+                if let Some(pb) = &progress.bar {
+                    if progress.cycle_message {
+                        pb.set_message(format!("{}/{max_cycles}", c + 1));
+                    }
+                }
             }
-        } else if let Some(st) = stats.as_mut() {
-            st.add(s, obs);
+        } else {
+            if let Some(st) = stats.as_mut() {
+                st.add(s, obs);
+            }
+            if let Some(f) = figures.as_mut() {
+                f.add(s, obs);
+            }
         }
         if k % every == 0 {
             let acc = sim.totals.since(&cycle_start_totals);
@@ -157,32 +287,40 @@ pub fn run_to_dir(
             };
             if let Err(e) = series.write_row(&row) {
                 write_error = Some(e);
+                failed.set(true);
                 return;
             }
         }
-        let start = (k / per_cycle) * per_cycle;
-        // the end sample of the last cycle belongs to it (offset per_cycle)
-        let (start, j) = if k == total && k > 0 {
-            (k - per_cycle, per_cycle)
-        } else {
-            (start, k - start)
-        };
-        if profile_starts.binary_search(&start).is_ok() && offsets.binary_search(&j).is_ok() {
-            if let Err(e) = profiles.write_profiles(
-                &sim.pack,
-                &sim.state,
-                s,
-                (start / per_cycle) as i64,
-                j as f64 * interval,
-            ) {
-                write_error = Some(e);
-                return;
-            }
+        let j = k - c * per_cycle;
+        if !stop.get() && j < per_cycle && offsets.binary_search(&j).is_ok() {
+            held.push(HeldProfile {
+                sample: *s,
+                state: sim.state.clone(),
+                cycle: c as i64,
+                angle_deg: j as f64 * interval,
+                at_end: false,
+            });
         }
         if let Some(pb) = &progress.bar {
             pb.inc(1);
         }
-    });
+    };
+    // cycle by cycle, so that a periodic run stops at the end of its cycle
+    let mut result = Ok(());
+    for c in 0..max_cycles as u64 {
+        let from = if c == 0 { 0 } else { c * per_cycle + 1 };
+        result = run_samples(
+            &mut sim,
+            cycle,
+            interval,
+            from..(c + 1) * per_cycle + 1,
+            &mut on_sample,
+        );
+        if result.is_err() || stop.get() || failed.get() {
+            break;
+        }
+    }
+    drop(on_sample);
     if let Err(source) = result {
         let crank_angle_deg = sim
             .last_sample()
@@ -198,7 +336,9 @@ pub fn run_to_dir(
     series.finish()?;
     profiles.finish()?;
     let last = last.ok_or_else(|| CliError::Usage("no complete cycle was run".into()))?;
-    let summary = RunSummary::new(&sim, cycle.speed_rpm(), cycles, &wall, &last);
+    let cycles_run = wall.len() as u32;
+    let mut summary = RunSummary::new(&sim, cycle.speed_rpm(), cycles_run, &wall, &last);
+    summary.periodic = Some(check.report());
     write_summary_json(&out.join("summary.json"), &summary)?;
     Ok(RunOutcome {
         summary,
@@ -208,12 +348,20 @@ pub fn run_to_dir(
 
 /// Run `ringpack simulate`.
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
-    if args.cycles == 0 {
+    let length = if args.until_periodic {
+        RunLength::UntilPeriodic {
+            max_cycles: args.max_cycles,
+            tolerance: args.periodic_tolerance,
+        }
+    } else {
+        RunLength::Cycles(args.cycles)
+    };
+    if length.max_cycles() == 0 {
         return Err(CliError::Usage("--cycles must be at least 1".into()));
     }
     let model = args.model.load()?;
     let per_cycle = samples_per_cycle(model.config.output.input_interval_deg);
-    let total = per_cycle * args.cycles as u64;
+    let total = per_cycle * length.max_cycles() as u64;
     let bar = std::io::stderr().is_terminal().then(|| {
         let pb = ProgressBar::new(total + 1);
         if let Ok(style) = ProgressStyle::with_template(
@@ -221,7 +369,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         ) {
             pb.set_style(style.progress_chars("=> "));
         }
-        pb.set_message(format!("1/{}", args.cycles));
+        pb.set_message(format!("1/{}", length.max_cycles()));
         pb
     });
     let progress = RunProgress {
@@ -230,7 +378,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         bar,
         label: String::new(),
     };
-    let result = run_to_dir(&model, args.cycles, &args.out, &[], &progress);
+    let result = run_to_dir(&model, length, &args.out, &[], &progress);
     if let Some(pb) = &progress.bar {
         pb.finish_and_clear();
     }
@@ -307,6 +455,9 @@ fn print_summary(args: &SimulateArgs, s: &RunSummary, sim: &Simulation) {
                 cause(r.groove_oil_fill_max).unwrap_or_default()
             );
         }
+    }
+    if let Some(p) = &s.periodic {
+        print!("{}", p.render());
     }
     println!(
         "  mass balance    gas {:.2e}, oil {:.2e} (relative error, whole run)",

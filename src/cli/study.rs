@@ -27,10 +27,11 @@ use super::plot::{
     build_figures, groove_figure, register_font, write_figure, Figure, GrooveSample, Kind, Panel,
     Series, BLACK_INDEX,
 };
-use super::simulate::{run_to_dir, RunProgress};
+use super::simulate::{parse_periodic_tolerance, run_to_dir, RunLength, RunProgress};
 use super::{load_model, samples_per_cycle, CliError};
 use crate::io::config::parse_override;
 use crate::io::read_output::{read_simulate_output, SimulateOutput, TimeSeries};
+use crate::run::periodic::DEFAULT_TOLERANCE;
 
 /// Options of `ringpack study`.
 #[derive(Debug, Clone, Args)]
@@ -50,9 +51,19 @@ pub struct StudyArgs {
     /// Control volumes per flank for every case (overrides `solver.cells_per_flank`).
     #[arg(long, value_name = "N")]
     pub cells: Option<usize>,
-    /// Engine cycles per case (default: the study's).
+    /// Engine cycles per case (default: the study's); with `--until-periodic`, the most
+    /// cycles per case.
     #[arg(long, value_name = "N")]
     pub cycles: Option<u32>,
+    /// Run every case until its periodic state (as `ringpack simulate --until-periodic`),
+    /// at most `--cycles` cycles; `study.csv` says per case whether it got there.
+    #[arg(long)]
+    pub until_periodic: bool,
+    /// With `--until-periodic`: the tolerance of the periodic test (as `ringpack
+    /// simulate --periodic-tolerance`).
+    #[arg(long, value_name = "X", default_value_t = DEFAULT_TOLERANCE, requires = "until_periodic",
+          value_parser = parse_periodic_tolerance)]
+    pub periodic_tolerance: f64,
     /// Run only this case (repeatable; names as in `--list`).
     #[arg(long = "case", value_name = "CASE")]
     pub cases: Vec<String>,
@@ -361,6 +372,9 @@ pub struct CaseRow {
     pub wall_seconds_per_cycle: f64,
     /// Steps per cycle, last cycle.
     pub steps_per_cycle: u64,
+    /// Whether the last cycle passed the periodic test (`ringpack simulate
+    /// --until-periodic`; reported for a fixed cycle count too).
+    pub periodic: bool,
 }
 
 impl CaseRow {
@@ -382,6 +396,7 @@ impl CaseRow {
             oil_mass_balance_rel_error: f64::NAN,
             wall_seconds_per_cycle: f64::NAN,
             steps_per_cycle: 0,
+            periodic: false,
         }
     }
 }
@@ -444,6 +459,19 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
     if cycles == 0 {
         return Err(CliError::Usage("--cycles must be at least 1".into()));
     }
+    let length = if args.until_periodic {
+        if cycles < 2 {
+            return Err(CliError::Usage(
+                "--until-periodic needs --cycles of at least 2".into(),
+            ));
+        }
+        RunLength::UntilPeriodic {
+            max_cycles: cycles,
+            tolerance: args.periodic_tolerance,
+        }
+    } else {
+        RunLength::Cycles(cycles)
+    };
     let jobs = match args.jobs {
         Some(0) => return Err(CliError::Usage("--jobs must be at least 1".into())),
         Some(n) => n,
@@ -513,7 +541,7 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
                     label: format!("{}: ", case.name),
                 };
                 let t = Instant::now();
-                let row = run_case(case, overrides, model, cycles, &study, &dir, &progress);
+                let row = run_case(case, overrides, model, length, &study, &dir, &progress);
                 let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                 let line = format!(
                     "case {} ({n}/{}): {} in {:.1} s",
@@ -603,14 +631,14 @@ fn run_case(
     case: &Case,
     overrides: &str,
     model: &super::Model,
-    cycles: u32,
+    length: RunLength,
     study: &Study,
     dir: &Path,
     progress: &RunProgress,
 ) -> CaseRow {
     let out = dir.join(&case.name);
     let result = (|| -> Result<CaseRow, CliError> {
-        let outcome = run_to_dir(model, cycles, &out, &study.profile_cycles, progress)?;
+        let outcome = run_to_dir(model, length, &out, &study.profile_cycles, progress)?;
         let data = read_simulate_output(&out)?;
         let figs = out.join("figures");
         std::fs::create_dir_all(&figs).map_err(|source| CliError::OutputDir {
@@ -632,7 +660,7 @@ fn run_case(
             label: case.label.clone(),
             value: case.value,
             status: "ok".into(),
-            cycles,
+            cycles: s.cycles,
             cells_per_flank: s.cells_per_flank,
             overrides: overrides.to_string(),
             blowby_l_per_min: s.blowby_l_per_min,
@@ -655,9 +683,17 @@ fn run_case(
             oil_mass_balance_rel_error: s.oil_mass_balance_rel_error,
             wall_seconds_per_cycle: s.wall_seconds_per_cycle,
             steps_per_cycle: s.steps_per_cycle,
+            periodic: s.periodic.as_ref().is_some_and(|p| p.periodic),
         })
     })();
-    result.unwrap_or_else(|e| CaseRow::failed(case, overrides.to_string(), cycles, e.to_string()))
+    result.unwrap_or_else(|e| {
+        CaseRow::failed(
+            case,
+            overrides.to_string(),
+            length.max_cycles(),
+            e.to_string(),
+        )
+    })
 }
 
 /// The CSV header of `study.csv` for `ring_names`.
@@ -689,6 +725,7 @@ pub fn table_header(ring_names: &[String]) -> Vec<String> {
         "oil_mass_balance_rel_error",
         "wall_seconds_per_cycle",
         "steps_per_cycle",
+        "periodic",
         "overrides",
     ] {
         h.push(s.to_string());
@@ -740,6 +777,7 @@ pub fn table_csv(t: &StudyTable) -> String {
         f.push(r.oil_mass_balance_rel_error.to_string());
         f.push(r.wall_seconds_per_cycle.to_string());
         f.push(r.steps_per_cycle.to_string());
+        f.push(r.periodic.to_string());
         f.push(csv_field(&r.overrides));
         out.push_str(&f.join(","));
         out.push('\n');

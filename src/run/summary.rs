@@ -367,6 +367,10 @@ pub struct RunSummary {
     pub rings: Vec<RingSummary>,
     /// Per region over the last cycle: the cylinder, then top to bottom.
     pub regions: Vec<RegionSummary>,
+    /// The periodic test over the run's cycles (`periodic`, `cycles_run`, the last
+    /// cycle's largest change and the groove oil drift), if it was kept.
+    #[serde(flatten)]
+    pub periodic: Option<crate::run::periodic::PeriodicReport>,
 }
 
 impl RunSummary {
@@ -407,6 +411,7 @@ impl RunSummary {
             oil_mass_balance_rel_error: oil,
             rings: last.rings.clone(),
             regions: last.regions.clone(),
+            periodic: None,
         }
     }
 }

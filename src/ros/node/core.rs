@@ -38,11 +38,14 @@ use std::f64::consts::PI;
 
 use crate::numerics::params::SolverParams;
 use crate::physics::params::RingPackParams;
+use crate::physics::system::Observation;
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::diagnostic_msgs::DiagnosticStatus;
 use crate::ros::msgs::{CylinderPressure, PistonKinematics};
+use crate::run::figures::FigureRecorder;
+use crate::run::periodic::{PeriodicCheck, DEFAULT_TOLERANCE};
 use crate::run::simulation::{Advance, InputSample, Simulation};
-use crate::run::summary::groove_oil_excursion_cause;
+use crate::run::summary::{cycle_angle_deg, cycle_index, groove_oil_excursion_cause};
 
 use super::outputs::{self, Outputs};
 use super::settings::NodeSettings;
@@ -220,6 +223,11 @@ pub struct NodeCore {
     gap_reject: Option<i64>,
     /// Per ring, where its groove oil was at the last processed sample.
     groove_oil: Vec<GrooveOil>,
+    /// The current cycle's figures: its index, whether it started on a cycle boundary
+    /// (only whole cycles go to the periodic test) and the recorder.
+    figures: Option<(i64, bool, FigureRecorder)>,
+    /// The periodic test over the whole cycles processed ([`crate::run::periodic`]).
+    pub periodic: PeriodicCheck,
 }
 
 fn tolerance_nanos(s: &NodeSettings) -> i64 {
@@ -243,7 +251,37 @@ impl NodeCore {
             restart_next: false,
             gap_reject: None,
             groove_oil,
+            figures: None,
+            periodic: PeriodicCheck::new(DEFAULT_TOLERANCE),
         }
+    }
+
+    /// Feed a processed sample to the cycle figures; a cycle that started on a boundary
+    /// goes to the periodic test when the next one begins. After a restart of the cycle
+    /// bookkeeping the partial cycle is dropped and the test starts over.
+    fn track_cycle(&mut self, sample: &InputSample, obs: &Observation, restarted: bool) {
+        let cycle = cycle_index(sample.crank_angle_rad);
+        if restarted {
+            self.periodic.interrupt();
+            self.figures = None;
+        }
+        let whole = match self.figures.take() {
+            Some((c, whole, mut f)) => {
+                f.add(sample, obs);
+                if c == cycle {
+                    self.figures = Some((c, whole, f));
+                    return;
+                }
+                if whole {
+                    self.periodic.push(&f.finish(&self.sim));
+                }
+                true
+            }
+            None => false,
+        };
+        let start = cycle_angle_deg(sample.crank_angle_rad);
+        let f = FigureRecorder::start(&self.sim, sample, obs, start);
+        self.figures = Some((cycle, whole, f));
     }
 
     fn diag(
@@ -624,7 +662,8 @@ impl NodeCore {
             piston_velocity_m_per_s: k.velocity,
             piston_acceleration_m_per_s2: k.acceleration,
         };
-        let result: Result<Advance, _> = if restart && self.last.is_some() {
+        let restarting = restart && self.last.is_some();
+        let result: Result<Advance, _> = if restarting {
             self.counters.restarts += 1;
             self.sim.restart_at(sample)
         } else {
@@ -640,6 +679,7 @@ impl NodeCore {
                     speed_rad_per_s: k.engine_speed,
                 });
                 self.counters.model_steps += adv.steps;
+                self.track_cycle(&sample, &adv.observation, restarting);
                 let every = self.settings.profile_every_n;
                 let with_profiles =
                     every > 0 && self.counters.processed.is_multiple_of(every as u64);

@@ -144,6 +144,9 @@ pub struct RunSummary {
     pub recording: Option<(std::path::PathBuf, u64)>,
     /// The recording failure, if any (the recording stopped there).
     pub recording_error: Option<String>,
+    /// The periodic test over the whole cycles processed (`ringpack simulate
+    /// --until-periodic`'s definition), none before a cycle was processed.
+    pub periodic: Option<crate::run::periodic::PeriodicReport>,
 }
 
 impl std::fmt::Display for RunSummary {
@@ -171,6 +174,9 @@ impl std::fmt::Display for RunSummary {
             "  blowby          {:.6e} kg total, mean {:.3} L/min (0 degC, 1 atm)",
             self.blowby_total_kg, self.blowby_mean_l_per_min
         )?;
+        if let Some(p) = &self.periodic {
+            write!(f, "{}", p.render())?;
+        }
         write!(f, "  publish errors  {}", self.publish_failures)?;
         if let Some((dir, n)) = &self.recording {
             write!(f, "\n  recording       {n} messages in {}", dir.display())?;
@@ -643,6 +649,7 @@ pub async fn run(
         publish_failures: out.failures,
         recording,
         recording_error,
+        periodic: Some(core.periodic.report()),
     };
     drop(p_stream);
     drop(k_stream);
