@@ -252,7 +252,10 @@ impl AccuracyReport {
         if self.refinements.is_some() {
             s += &format!(
                 "reference's own error: the larger of its differences from itself at local error {:e} and at {} cells\n",
-                r.local_error_tolerance / Reference::TIME_REFINEMENT,
+                // printed as short as it is (1e-8 / 10 is 1e-9, not 1.0000000000000001e-9)
+                format!("{:.6e}", r.local_error_tolerance / Reference::TIME_REFINEMENT)
+                    .parse::<f64>()
+                    .unwrap_or(f64::NAN),
                 r.cells_per_flank * Reference::SPACE_REFINEMENT
             );
         }

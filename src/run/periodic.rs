@@ -45,7 +45,8 @@ pub struct CycleChange {
     pub change: f64,
     /// The limit at the tolerance, in the same measure.
     pub limit: f64,
-    /// `change / limit`: at most 1 in a periodic cycle.
+    /// `change / limit`: at most 1 in a periodic cycle (infinite, `null` in JSON, when a
+    /// lift-off or landing happened in only one of the two cycles).
     pub ratio: f64,
 }
 
