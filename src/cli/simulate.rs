@@ -193,7 +193,7 @@ pub fn run_to_dir(
         }
         let obs = &adv.observation;
         let c = k / per_cycle;
-        if k % per_cycle == 0 {
+        if k.is_multiple_of(per_cycle) {
             if let Some(mut st) = stats.take() {
                 st.add(s, obs);
                 let summary = st.finish(sim);
@@ -276,7 +276,7 @@ pub fn run_to_dir(
                 f.add(s, obs);
             }
         }
-        if k % every == 0 {
+        if k.is_multiple_of(every) {
             let acc = sim.totals.since(&cycle_start_totals);
             let row = TimeSeriesRow {
                 sample: s,
@@ -320,7 +320,6 @@ pub fn run_to_dir(
             break;
         }
     }
-    drop(on_sample);
     if let Err(source) = result {
         let crank_angle_deg = sim
             .last_sample()

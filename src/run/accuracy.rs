@@ -42,7 +42,7 @@ pub fn record_cycles(
             if let Some(rec) = current.as_mut() {
                 rec.add(s, &adv.observation);
             }
-            if k % per_cycle == 0 {
+            if k.is_multiple_of(per_cycle) {
                 if let Some(rec) = current.take() {
                     figures.push(rec.finish(sim));
                 }
