@@ -377,6 +377,10 @@ pub struct RunSummary {
     pub regions: Vec<RegionSummary>,
     /// The cylinder-pressure input over one cycle: peak and its angle, IMEP, blowdown.
     pub cylinder_pressure: crate::physics::engine::PressureCycleStats,
+    /// The periodic test over the run's cycles (`periodic`, `cycles_run`, the last
+    /// cycle's largest change and the groove oil drift), if it was kept.
+    #[serde(flatten)]
+    pub periodic: Option<crate::run::periodic::PeriodicReport>,
 }
 
 impl RunSummary {
@@ -420,6 +424,7 @@ impl RunSummary {
             rings: last.rings.clone(),
             regions: last.regions.clone(),
             cylinder_pressure,
+            periodic: None,
         }
     }
 }
