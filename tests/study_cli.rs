@@ -1,7 +1,16 @@
-//! `ringpack study` end to end at a tiny size: two cases of the diesel BOD2 sweep (8
-//! cells, one cycle, in parallel) and the 110 mbar transient (6 cells, three cycles);
-//! checks the per-case outputs and figures, the study table and the comparison figures,
-//! `--list`, and the errors for an unknown study or case.
+//! `ringpack study` end to end at a tiny size.
+//!
+//! Plans: the shipped two-factor plan (6 cells, one cycle: four cases) runs, tabulates and
+//! draws, a rerun skips every case, `--collect` rebuilds the same table; a case whose value
+//! is out of range is recorded as failed while the others finish; a Latin hypercube repeats
+//! with its seed; `--case-index` runs one case and `--collect` shows the rest pending;
+//! Ctrl-C leaves only complete case directories and a rerun finishes the study; every
+//! shipped plan resolves against its configuration; `--emit slurm` writes the array.
+//!
+//! Thesis studies: two cases of the diesel BOD2 sweep (8 cells, one cycle, in parallel) and
+//! the 110 mbar transient (6 cells, three cycles); checks the per-case outputs and figures,
+//! the study table and the comparison figures, `--list`, and the errors for an unknown
+//! study or case.
 
 mod common;
 
@@ -246,4 +255,391 @@ fn list_and_errors() {
         e.contains("--case bod2_20um") && e.contains("tod2_20um"),
         "{e}"
     );
+}
+
+/// `ringpack study ARGS` run from the repository root (where the plans' relative file
+/// names resolve).
+fn plan_study(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(RINGPACK)
+        .current_dir(repo_root())
+        .arg("study")
+        .args(args)
+        .output()
+        .expect("run ringpack study")
+}
+
+fn os<S: AsRef<std::ffi::OsStr> + ?Sized>(s: &S) -> &std::ffi::OsStr {
+    s.as_ref()
+}
+
+/// The table as (header, rows of fields); fields hold no commas in these plans.
+fn table(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let csv = std::fs::read_to_string(dir.join("study.csv")).expect("study.csv");
+    let mut lines = csv.lines().map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
+    let header = lines.next().unwrap_or_default();
+    (header, lines.collect())
+}
+
+fn field<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
+    let k = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    &row[k]
+}
+
+/// The case directories under `dir/cases/` (not the temporary ones).
+fn case_dirs(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(dir.join("cases"))
+        .map(|r| {
+            r.flatten()
+                .map(|e| e.path())
+                .filter(|p| {
+                    !p.file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+const ISSUE_PLAN: &str = "config/studies/hd_bod2_twist.yaml";
+
+#[test]
+fn two_factor_plan_runs_tabulates_and_reruns_skip_every_case() {
+    let out = fresh_dir("plan_two_factor");
+    let run = plan_study(&[
+        os("--plan"),
+        os(ISSUE_PLAN),
+        os("--out"),
+        out.as_os_str(),
+        os("--jobs"),
+        os("2"),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "study: {stderr}");
+    let (header, rows) = table(&out);
+    assert_eq!(rows.len(), 4, "{header:?} {rows:?}");
+    let bod = "rings.second.reservoirs.bod_m";
+    let twist = "rings.second.static_twist_rad";
+    assert_eq!(&header[..6], ["case", "status", "wall_seconds", "cycles", bod, twist]);
+    // full factorial, the first factor slowest
+    let pairs: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| {
+            let v = |n: &str| field(&header, r, n).parse::<f64>().expect("number");
+            (v(bod), v(twist))
+        })
+        .collect();
+    assert_eq!(pairs, vec![(2e-5, 0.0), (2e-5, -0.004), (4e-5, 0.0), (4e-5, -0.004)]);
+    let blowby: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            assert_eq!(field(&header, r, "status"), "ok", "{r:?}");
+            assert_eq!(field(&header, r, "cycles"), "1");
+            assert_eq!(field(&header, r, "cells_per_flank"), "6");
+            field(&header, r, "blowby_l_per_min").parse().expect("blowby")
+        })
+        .collect();
+    assert!(blowby.iter().all(|b| *b > 0.0 && b.is_finite()), "{blowby:?}");
+    // every summary figure, per ring and region too
+    for col in [
+        "ring.second.oil_flow_accumulated_kg.bod",
+        "ring.top.lift_max_m",
+        "region.cylinder.pressure_max_pa",
+        "oil_mass_balance_rel_error",
+    ] {
+        assert!(header.iter().any(|h| h == col), "{col} in {header:?}");
+    }
+    // the oil supply at BOD2 changes the second ring's BOD2 oil flow
+    let oil = |k: usize| field(&header, &rows[k], "ring.second.oil_flow_accumulated_kg.bod").to_string();
+    assert_ne!(oil(0), oil(2));
+    let cases = case_dirs(&out);
+    assert_eq!(cases.len(), 4);
+    for c in &cases {
+        for f in ["case.json", "summary.json", "timeseries.csv", "profiles.csv"] {
+            assert!(c.join(f).is_file(), "{}", c.join(f).display());
+        }
+    }
+    for f in ["compare_blowby", "compare_oil_second"] {
+        png(&out.join(format!("figures/{f}.png")));
+    }
+    let svg = std::fs::read_to_string(out.join("figures/compare_blowby.svg")).expect("svg");
+    assert!(svg.contains("static_twist_rad = -4 mrad"), "legend names the second factor");
+
+    // a rerun skips all four
+    let before = std::fs::read_to_string(out.join("study.csv")).expect("csv");
+    let run = plan_study(&[os("--plan"), os(ISSUE_PLAN), os("--out"), out.as_os_str()]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(stdout.contains("run now: 0 ok, 0 failed; 4 skipped"), "{stdout}");
+    assert_eq!(std::fs::read_to_string(out.join("study.csv")).expect("csv"), before);
+
+    // --collect rebuilds the same table from the case directories
+    std::fs::remove_file(out.join("study.csv")).expect("remove");
+    let run = plan_study(&[os("--collect"), out.as_os_str()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(std::fs::read_to_string(out.join("study.csv")).expect("csv"), before);
+}
+
+fn write_plan(dir: &Path, name: &str, body: &str) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).expect("mkdir");
+    let p = dir.join(name);
+    let base = repo_root().join("config/hd_diesel_baseline.yaml");
+    std::fs::write(&p, format!("base: {}\n{body}", base.display())).expect("write plan");
+    p
+}
+
+#[test]
+fn a_failed_case_is_recorded_and_the_others_finish() {
+    let dir = fresh_dir("plan_failing");
+    // 0.5 rad is beyond the allowed twist (about 17 degrees)
+    let plan = write_plan(
+        &dir,
+        "plan.yaml",
+        "cycles: 1\nset:\n  solver.cells_per_flank: 6\nfactors:\n  \
+         rings.second.static_twist_rad: [0.5, 0.0]\n",
+    );
+    let out = dir.join("out");
+    let run = plan_study(&[os("--plan"), plan.as_os_str(), os("--out"), out.as_os_str()]);
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("1 case(s) failed"), "{stderr}");
+    let (header, rows) = table(&out);
+    assert_eq!(rows.len(), 2);
+    assert_eq!(field(&header, &rows[0], "status"), "failed");
+    let e = field(&header, &rows[0], "error");
+    assert!(e.contains("rings.second.static_twist_rad") && e.contains("out of range"), "{e}");
+    assert_eq!(field(&header, &rows[0], "blowby_l_per_min"), "");
+    assert_eq!(field(&header, &rows[1], "status"), "ok");
+    assert!(field(&header, &rows[1], "blowby_l_per_min").parse::<f64>().is_ok());
+    // the failed case is kept as failed: a rerun skips both
+    let run = plan_study(&[os("--plan"), plan.as_os_str(), os("--out"), out.as_os_str()]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("2 skipped"), "{stdout}");
+
+    // an unknown key stops the plan before any case runs, naming the key
+    let bad = write_plan(
+        &dir,
+        "bad.yaml",
+        "cycles: 1\nfactors:\n  rings.second.nope_m: [1.0]\n",
+    );
+    let out2 = dir.join("out2");
+    let run = plan_study(&[os("--plan"), bad.as_os_str(), os("--out"), out2.as_os_str()]);
+    assert_eq!(run.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&run.stderr);
+    assert!(e.contains("rings.second.nope_m") && e.contains("bad.yaml"), "{e}");
+    assert!(!out2.exists(), "nothing written");
+    // until_periodic is parsed and refused
+    let up = write_plan(
+        &dir,
+        "up.yaml",
+        "until_periodic: {max_cycles: 10, tolerance: 1.0e-3}\n",
+    );
+    let run = plan_study(&[os("--plan"), up.as_os_str(), os("--out"), out2.as_os_str()]);
+    assert_eq!(run.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&run.stderr);
+    assert!(e.contains("until_periodic: not supported in this build"), "{e}");
+}
+
+#[test]
+fn latin_hypercube_repeats_with_its_seed() {
+    let dir = fresh_dir("plan_lhs");
+    let body = |seed: u32| {
+        format!(
+            "cycles: 1\ndesign: latin_hypercube\nsamples: 5\nseed: {seed}\nfactors:\n  \
+             rings.second.reservoirs.bod_m: {{min: 1.0e-5, max: 6.0e-5}}\n  \
+             rings.second.static_twist_rad: {{min: -0.004, max: 0.0}}\n"
+        )
+    };
+    let manifest = |name: &str, seed: u32| -> serde_json::Value {
+        let plan = write_plan(&dir, &format!("{name}.yaml"), &body(seed));
+        let out = dir.join(name);
+        let run = plan_study(&[
+            os("--plan"),
+            plan.as_os_str(),
+            os("--out"),
+            out.as_os_str(),
+            os("--emit"),
+            os("slurm"),
+            dir.join(format!("{name}_slurm")).as_os_str(),
+        ]);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let text = std::fs::read_to_string(out.join("manifest.json")).expect("manifest");
+        let m: serde_json::Value = serde_json::from_str(&text).expect("json");
+        m["cases"].clone()
+    };
+    let a = manifest("a", 11);
+    let b = manifest("b", 11);
+    let c = manifest("c", 12);
+    assert_eq!(a.as_array().map(Vec::len), Some(5));
+    assert_eq!(a, b, "the same seed gives the same cases");
+    assert_ne!(a, c, "another seed gives other cases");
+    // one case in each fifth of the BOD2 range
+    let mut strata: Vec<i64> = a
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|c| {
+            let v = c["factors"][0][1].as_f64().expect("number");
+            ((v - 1.0e-5) / 1.0e-5).floor() as i64
+        })
+        .collect();
+    strata.sort_unstable();
+    assert_eq!(strata, vec![0, 1, 2, 3, 4]);
+}
+
+#[test]
+fn case_index_runs_one_case_and_collect_shows_the_rest_pending() {
+    let dir = fresh_dir("plan_case_index");
+    let plan = write_plan(
+        &dir,
+        "plan.yaml",
+        "cycles: 1\ncsv: false\nset:\n  solver.cells_per_flank: 6\nfactors:\n  \
+         rings.second.reservoirs.bod_m: [2.0e-5, 4.0e-5, 6.0e-5]\n",
+    );
+    let out = dir.join("out");
+    let slurm = dir.join("slurm");
+    let run = plan_study(&[
+        os("--plan"),
+        plan.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+        os("--emit"),
+        os("slurm"),
+        slurm.as_os_str(),
+        os("--chunk"),
+        os("2"),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let script = std::fs::read_to_string(slurm.join("study.sbatch")).expect("sbatch");
+    assert!(script.contains("#SBATCH --array=0-1\n"), "{script}");
+    assert!(script.contains("--case-index \"$SLURM_ARRAY_TASK_ID\" --chunk 2"), "{script}");
+    assert!(slurm.join("collect.sbatch").is_file() && slurm.join("submit.sh").is_file());
+    assert!(case_dirs(&out).is_empty(), "emitting runs nothing");
+
+    // task 1 of chunks of 2: the third case only
+    let run = plan_study(&[
+        os("--plan"),
+        plan.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+        os("--case-index"),
+        os("1"),
+        os("--chunk"),
+        os("2"),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let cases = case_dirs(&out);
+    assert_eq!(cases.len(), 1);
+    assert!(cases[0].join("summary.json").is_file());
+    assert!(!cases[0].join("timeseries.csv").exists(), "csv: false drops the CSV files");
+    assert!(!out.join("study.csv").exists(), "a task leaves the table to --collect");
+    let run = plan_study(&[os("--collect"), out.as_os_str()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let (header, rows) = table(&out);
+    let status: Vec<&str> = rows.iter().map(|r| field(&header, r, "status")).collect();
+    assert_eq!(status, vec!["pending", "pending", "ok"]);
+    // out of range task index
+    let run = plan_study(&[
+        os("--plan"),
+        plan.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+        os("--case-index"),
+        os("3"),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&run.stderr);
+    assert!(e.contains("--case-index 3") && e.contains("0 to 2"), "{e}");
+}
+
+/// Ctrl-C during a study: the directory holds only complete cases, the table lists the
+/// rest as pending, and a rerun runs only those.
+#[cfg(unix)]
+#[test]
+fn interrupted_study_resumes() {
+    let out = fresh_dir("plan_interrupt");
+    let mut child = Command::new(RINGPACK)
+        .current_dir(repo_root())
+        .args(["study", "--plan", ISSUE_PLAN, "--jobs", "1", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    // interrupt once the first case is done
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if !case_dirs(&out).is_empty() {
+            let _ = Command::new("kill")
+                .args(["-INT", &child.id().to_string()])
+                .status();
+            break child.wait().expect("wait");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let done = case_dirs(&out);
+    for c in &done {
+        assert!(c.join("case.json").is_file(), "{}", c.display());
+        assert!(c.join("summary.json").is_file(), "{}", c.display());
+    }
+    let (header, rows) = table(&out);
+    assert_eq!(rows.len(), 4);
+    let ok = rows.iter().filter(|r| field(&header, r, "status") == "ok").count();
+    let pending = rows.iter().filter(|r| field(&header, r, "status") == "pending").count();
+    assert_eq!((ok, ok + pending), (done.len(), 4), "{rows:?}");
+    if status.code() == Some(130) {
+        assert!(pending > 0, "interrupted before the last case");
+    }
+    let run = plan_study(&[os("--plan"), os(ISSUE_PLAN), os("--out"), out.as_os_str()]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(stdout.contains(&format!("{} skipped", done.len())), "{stdout}");
+    assert!(stdout.contains("4 ok, 0 failed, 0 pending"), "{stdout}");
+    let left: Vec<_> = std::fs::read_dir(out.join("cases"))
+        .expect("cases")
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "the rerun removed the interrupted case's temporary directory");
+}
+
+/// The thesis' case matrices shipped as plans resolve against their configurations (every
+/// key exists, every value in range) with the thesis' case counts.
+#[test]
+fn shipped_plans_resolve() {
+    let dir = fresh_dir("plan_shipped");
+    for (plan, n) in [
+        ("hd_bod2_twist", 4),
+        ("diesel_bod2", 4),
+        ("diesel_tod2", 4),
+        ("si_500mbar", 6),
+        ("si_150mbar", 6),
+        ("transient_110mbar", 1),
+        ("draining_500mbar", 1),
+    ] {
+        let out = dir.join(plan);
+        let run = plan_study(&[
+            os("--plan"),
+            os(&format!("config/studies/{plan}.yaml")),
+            os("--out"),
+            out.as_os_str(),
+            os("--emit"),
+            os("slurm"),
+            dir.join(format!("{plan}_slurm")).as_os_str(),
+        ]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(run.status.success(), "{plan}: {stderr}");
+        assert!(!stderr.contains("refuse"), "{plan}: {stderr}");
+        let m: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("manifest.json")).expect("manifest"),
+        )
+        .expect("json");
+        assert_eq!(m["cases"].as_array().map(Vec::len), Some(n), "{plan}");
+    }
 }

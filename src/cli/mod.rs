@@ -1,7 +1,7 @@
 //! The `ringpack` command line: `simulate` (an offline run writing time series, flank
 //! profiles and a summary), `plot` (figures of a `simulate` output directory or a
-//! recording), `bench` (seconds per cycle and the cost split of a step), `study` (the
-//! thesis' case studies) and `record` (a rosbag2 recording of a running node's topics).
+//! recording), `bench` (seconds per cycle and the cost split of a step), `study` (case
+//! matrices of a study plan, and the thesis' case studies) and `record` (a rosbag2 recording of a running node's topics).
 //!
 //! Every failure (configuration, trace, solver, output) is a [`CliError`]; the binary
 //! prints it and exits with code 2 ([`EXIT_FAILURE`]). Usage errors exit with code 2 too
@@ -55,9 +55,10 @@ pub enum Command {
     /// ring lift and twist, flank clearances and oil films, flank pressures, force and
     /// moment balances, region pressures, accumulated reservoir oil.
     Plot(plot::PlotArgs),
-    /// Run one of the thesis' case studies (`--list` names them): every case as a
-    /// `simulate` output directory with its figures, a study table (CSV, JSON) and
-    /// comparison figures across the cases.
+    /// Run a study plan's case matrix (`--plan PLAN.yaml --out DIR`: factors over any
+    /// configuration keys, resumable, one row per case in DIR/study.csv, comparison figures;
+    /// `--emit slurm` for a cluster, `--collect DIR` for the table), or one of the thesis'
+    /// case studies (`--list` names them).
     Study(study::StudyArgs),
     /// Record every input and output topic of a running ringpack node into a rosbag2
     /// (MCAP) directory, until Ctrl-C, --duration or --idle-timeout. Takes --ros-args

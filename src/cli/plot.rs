@@ -66,6 +66,8 @@ pub enum Kind {
     Area,
     /// A closed polygon (the points in order around it), filled, without outline.
     Polygon,
+    /// A solid line with a dot at every point (few points, e.g. a study's cases).
+    Markers,
 }
 
 /// One data series of a panel.
@@ -373,6 +375,9 @@ where
                 .map_err(e)?,
             Kind::Polygon => chart
                 .draw_series(std::iter::once(Polygon::new(pts, c.mix(0.75).filled())))
+                .map_err(e)?,
+            Kind::Markers => chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)).point_size(4))
                 .map_err(e)?,
         };
         if !s.label.is_empty() {

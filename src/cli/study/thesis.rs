@@ -19,53 +19,18 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use super::plot::{
+use super::StudyArgs;
+use crate::cli::plot::{
     build_figures, groove_figure, register_font, write_figure, Figure, GrooveSample, Kind, Panel,
     Series, BLACK_INDEX,
 };
-use super::simulate::{run_to_dir, RunProgress};
-use super::{load_model, samples_per_cycle, CliError};
+use crate::cli::simulate::{run_to_dir, RunProgress};
+use crate::cli::{load_model, samples_per_cycle, CliError};
 use crate::io::config::parse_override;
 use crate::io::read_output::{read_simulate_output, SimulateOutput, TimeSeries};
-
-/// Options of `ringpack study`.
-#[derive(Debug, Clone, Args)]
-pub struct StudyArgs {
-    /// The study to run (see `--list`).
-    #[arg(value_name = "NAME", required_unless_present = "list")]
-    pub name: Option<String>,
-    /// Print the studies, their thesis sections and cases, and exit.
-    #[arg(long)]
-    pub list: bool,
-    /// Output directory; the study writes into `<DIR>/<NAME>/`.
-    #[arg(long, value_name = "DIR", default_value = "studies/")]
-    pub out: PathBuf,
-    /// Cases run at the same time (default: the available cores).
-    #[arg(long, value_name = "N")]
-    pub jobs: Option<usize>,
-    /// Control volumes per flank for every case (overrides `solver.cells_per_flank`).
-    #[arg(long, value_name = "N")]
-    pub cells: Option<usize>,
-    /// Engine cycles per case (default: the study's).
-    #[arg(long, value_name = "N")]
-    pub cycles: Option<u32>,
-    /// Run only this case (repeatable; names as in `--list`).
-    #[arg(long = "case", value_name = "CASE")]
-    pub cases: Vec<String>,
-    /// Directory of the shipped configurations the cases derive from.
-    #[arg(long, value_name = "DIR", default_value = "config")]
-    pub config_dir: PathBuf,
-    /// Override a configuration key in every case (repeatable), as `ringpack simulate
-    /// -p`; applied after the study's and the case's own overrides, so a key a study
-    /// sweeps makes every case the same. E.g. `-p
-    /// rings.top.inner_reservoirs_follow_groove_oil=true`.
-    #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
-}
 
 /// One case of a study: a configuration and its overrides.
 #[derive(Debug, Clone, PartialEq)]
@@ -469,7 +434,11 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
         models.push((all.join(";"), model));
     }
     register_font()?;
-    let dir = args.out.join(study.name);
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("studies/"))
+        .join(study.name);
     std::fs::create_dir_all(dir.join("figures")).map_err(|source| CliError::OutputDir {
         path: dir.join("figures"),
         source,
@@ -602,7 +571,7 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
 fn run_case(
     case: &Case,
     overrides: &str,
-    model: &super::Model,
+    model: &crate::cli::Model,
     cycles: u32,
     study: &Study,
     dir: &Path,
