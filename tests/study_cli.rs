@@ -275,7 +275,9 @@ fn os<S: AsRef<std::ffi::OsStr> + ?Sized>(s: &S) -> &std::ffi::OsStr {
 /// The table as (header, rows of fields); fields hold no commas in these plans.
 fn table(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let csv = std::fs::read_to_string(dir.join("study.csv")).expect("study.csv");
-    let mut lines = csv.lines().map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
+    let mut lines = csv
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
     let header = lines.next().unwrap_or_default();
     (header, lines.collect())
 }
@@ -324,7 +326,10 @@ fn two_factor_plan_runs_tabulates_and_reruns_skip_every_case() {
     assert_eq!(rows.len(), 4, "{header:?} {rows:?}");
     let bod = "rings.second.reservoirs.bod_m";
     let twist = "rings.second.static_twist_rad";
-    assert_eq!(&header[..6], ["case", "status", "wall_seconds", "cycles", bod, twist]);
+    assert_eq!(
+        &header[..6],
+        ["case", "status", "wall_seconds", "cycles", bod, twist]
+    );
     // full factorial, the first factor slowest
     let pairs: Vec<(f64, f64)> = rows
         .iter()
@@ -333,17 +338,25 @@ fn two_factor_plan_runs_tabulates_and_reruns_skip_every_case() {
             (v(bod), v(twist))
         })
         .collect();
-    assert_eq!(pairs, vec![(2e-5, 0.0), (2e-5, -0.004), (4e-5, 0.0), (4e-5, -0.004)]);
+    assert_eq!(
+        pairs,
+        vec![(2e-5, 0.0), (2e-5, -0.004), (4e-5, 0.0), (4e-5, -0.004)]
+    );
     let blowby: Vec<f64> = rows
         .iter()
         .map(|r| {
             assert_eq!(field(&header, r, "status"), "ok", "{r:?}");
             assert_eq!(field(&header, r, "cycles"), "1");
             assert_eq!(field(&header, r, "cells_per_flank"), "6");
-            field(&header, r, "blowby_l_per_min").parse().expect("blowby")
+            field(&header, r, "blowby_l_per_min")
+                .parse()
+                .expect("blowby")
         })
         .collect();
-    assert!(blowby.iter().all(|b| *b > 0.0 && b.is_finite()), "{blowby:?}");
+    assert!(
+        blowby.iter().all(|b| *b > 0.0 && b.is_finite()),
+        "{blowby:?}"
+    );
     // every summary figure, per ring and region too
     for col in [
         "ring.second.oil_flow_accumulated_kg.bod",
@@ -354,12 +367,18 @@ fn two_factor_plan_runs_tabulates_and_reruns_skip_every_case() {
         assert!(header.iter().any(|h| h == col), "{col} in {header:?}");
     }
     // the oil supply at BOD2 changes the second ring's BOD2 oil flow
-    let oil = |k: usize| field(&header, &rows[k], "ring.second.oil_flow_accumulated_kg.bod").to_string();
+    let oil =
+        |k: usize| field(&header, &rows[k], "ring.second.oil_flow_accumulated_kg.bod").to_string();
     assert_ne!(oil(0), oil(2));
     let cases = case_dirs(&out);
     assert_eq!(cases.len(), 4);
     for c in &cases {
-        for f in ["case.json", "summary.json", "timeseries.csv", "profiles.csv"] {
+        for f in [
+            "case.json",
+            "summary.json",
+            "timeseries.csv",
+            "profiles.csv",
+        ] {
             assert!(c.join(f).is_file(), "{}", c.join(f).display());
         }
     }
@@ -367,21 +386,41 @@ fn two_factor_plan_runs_tabulates_and_reruns_skip_every_case() {
         png(&out.join(format!("figures/{f}.png")));
     }
     let svg = std::fs::read_to_string(out.join("figures/compare_blowby.svg")).expect("svg");
-    assert!(svg.contains("static_twist_rad = -4 mrad"), "legend names the second factor");
+    assert!(
+        svg.contains("static_twist_rad = -4 mrad"),
+        "legend names the second factor"
+    );
 
     // a rerun skips all four
     let before = std::fs::read_to_string(out.join("study.csv")).expect("csv");
     let run = plan_study(&[os("--plan"), os(ISSUE_PLAN), os("--out"), out.as_os_str()]);
     let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    assert!(stdout.contains("run now: 0 ok, 0 failed; 4 skipped"), "{stdout}");
-    assert_eq!(std::fs::read_to_string(out.join("study.csv")).expect("csv"), before);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        stdout.contains("run now: 0 ok, 0 failed; 4 skipped"),
+        "{stdout}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("study.csv")).expect("csv"),
+        before
+    );
 
     // --collect rebuilds the same table from the case directories
     std::fs::remove_file(out.join("study.csv")).expect("remove");
     let run = plan_study(&[os("--collect"), out.as_os_str()]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    assert_eq!(std::fs::read_to_string(out.join("study.csv")).expect("csv"), before);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("study.csv")).expect("csv"),
+        before
+    );
 }
 
 fn write_plan(dir: &Path, name: &str, body: &str) -> std::path::PathBuf {
@@ -411,10 +450,15 @@ fn a_failed_case_is_recorded_and_the_others_finish() {
     assert_eq!(rows.len(), 2);
     assert_eq!(field(&header, &rows[0], "status"), "failed");
     let e = field(&header, &rows[0], "error");
-    assert!(e.contains("rings.second.static_twist_rad") && e.contains("out of range"), "{e}");
+    assert!(
+        e.contains("rings.second.static_twist_rad") && e.contains("out of range"),
+        "{e}"
+    );
     assert_eq!(field(&header, &rows[0], "blowby_l_per_min"), "");
     assert_eq!(field(&header, &rows[1], "status"), "ok");
-    assert!(field(&header, &rows[1], "blowby_l_per_min").parse::<f64>().is_ok());
+    assert!(field(&header, &rows[1], "blowby_l_per_min")
+        .parse::<f64>()
+        .is_ok());
     // the failed case is kept as failed: a rerun skips both
     let run = plan_study(&[os("--plan"), plan.as_os_str(), os("--out"), out.as_os_str()]);
     let stdout = String::from_utf8_lossy(&run.stdout);
@@ -430,7 +474,10 @@ fn a_failed_case_is_recorded_and_the_others_finish() {
     let run = plan_study(&[os("--plan"), bad.as_os_str(), os("--out"), out2.as_os_str()]);
     assert_eq!(run.status.code(), Some(2));
     let e = String::from_utf8_lossy(&run.stderr);
-    assert!(e.contains("rings.second.nope_m") && e.contains("bad.yaml"), "{e}");
+    assert!(
+        e.contains("rings.second.nope_m") && e.contains("bad.yaml"),
+        "{e}"
+    );
     assert!(!out2.exists(), "nothing written");
     // until_periodic is parsed and refused
     let up = write_plan(
@@ -441,7 +488,10 @@ fn a_failed_case_is_recorded_and_the_others_finish() {
     let run = plan_study(&[os("--plan"), up.as_os_str(), os("--out"), out2.as_os_str()]);
     assert_eq!(run.status.code(), Some(2));
     let e = String::from_utf8_lossy(&run.stderr);
-    assert!(e.contains("until_periodic: not supported in this build"), "{e}");
+    assert!(
+        e.contains("until_periodic: not supported in this build"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -466,7 +516,11 @@ fn latin_hypercube_repeats_with_its_seed() {
             os("slurm"),
             dir.join(format!("{name}_slurm")).as_os_str(),
         ]);
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
         let text = std::fs::read_to_string(out.join("manifest.json")).expect("manifest");
         let m: serde_json::Value = serde_json::from_str(&text).expect("json");
         m["cases"].clone()
@@ -513,10 +567,17 @@ fn case_index_runs_one_case_and_collect_shows_the_rest_pending() {
         os("--chunk"),
         os("2"),
     ]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let script = std::fs::read_to_string(slurm.join("study.sbatch")).expect("sbatch");
     assert!(script.contains("#SBATCH --array=0-1\n"), "{script}");
-    assert!(script.contains("--case-index \"$SLURM_ARRAY_TASK_ID\" --chunk 2"), "{script}");
+    assert!(
+        script.contains("--case-index \"$SLURM_ARRAY_TASK_ID\" --chunk 2"),
+        "{script}"
+    );
     assert!(slurm.join("collect.sbatch").is_file() && slurm.join("submit.sh").is_file());
     assert!(case_dirs(&out).is_empty(), "emitting runs nothing");
 
@@ -531,14 +592,28 @@ fn case_index_runs_one_case_and_collect_shows_the_rest_pending() {
         os("--chunk"),
         os("2"),
     ]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let cases = case_dirs(&out);
     assert_eq!(cases.len(), 1);
     assert!(cases[0].join("summary.json").is_file());
-    assert!(!cases[0].join("timeseries.csv").exists(), "csv: false drops the CSV files");
-    assert!(!out.join("study.csv").exists(), "a task leaves the table to --collect");
+    assert!(
+        !cases[0].join("timeseries.csv").exists(),
+        "csv: false drops the CSV files"
+    );
+    assert!(
+        !out.join("study.csv").exists(),
+        "a task leaves the table to --collect"
+    );
     let run = plan_study(&[os("--collect"), out.as_os_str()]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let (header, rows) = table(&out);
     let status: Vec<&str> = rows.iter().map(|r| field(&header, r, "status")).collect();
     assert_eq!(status, vec!["pending", "pending", "ok"]);
@@ -590,23 +665,39 @@ fn interrupted_study_resumes() {
     }
     let (header, rows) = table(&out);
     assert_eq!(rows.len(), 4);
-    let ok = rows.iter().filter(|r| field(&header, r, "status") == "ok").count();
-    let pending = rows.iter().filter(|r| field(&header, r, "status") == "pending").count();
+    let ok = rows
+        .iter()
+        .filter(|r| field(&header, r, "status") == "ok")
+        .count();
+    let pending = rows
+        .iter()
+        .filter(|r| field(&header, r, "status") == "pending")
+        .count();
     assert_eq!((ok, ok + pending), (done.len(), 4), "{rows:?}");
     if status.code() == Some(130) {
         assert!(pending > 0, "interrupted before the last case");
     }
     let run = plan_study(&[os("--plan"), os(ISSUE_PLAN), os("--out"), out.as_os_str()]);
     let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    assert!(stdout.contains(&format!("{} skipped", done.len())), "{stdout}");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        stdout.contains(&format!("{} skipped", done.len())),
+        "{stdout}"
+    );
     assert!(stdout.contains("4 ok, 0 failed, 0 pending"), "{stdout}");
     let left: Vec<_> = std::fs::read_dir(out.join("cases"))
         .expect("cases")
         .flatten()
         .filter(|e| e.file_name().to_string_lossy().starts_with(".tmp-"))
         .collect();
-    assert!(left.is_empty(), "the rerun removed the interrupted case's temporary directory");
+    assert!(
+        left.is_empty(),
+        "the rerun removed the interrupted case's temporary directory"
+    );
 }
 
 /// The thesis' case matrices shipped as plans resolve against their configurations (every
@@ -642,4 +733,236 @@ fn shipped_plans_resolve() {
         .expect("json");
         assert_eq!(m["cases"].as_array().map(Vec::len), Some(n), "{plan}");
     }
+}
+
+/// A single-node Slurm on localhost in a scratch directory: munged as the munge user on its
+/// own socket, slurmctld and slurmd in the foreground as children, a slurm.conf of its
+/// own (no accounting, no cgroups); stopped by PID on drop.
+struct LocalSlurm {
+    dir: std::path::PathBuf,
+    conf: std::path::PathBuf,
+    children: Vec<std::process::Child>,
+}
+
+impl LocalSlurm {
+    fn start(dir: &Path) -> LocalSlurm {
+        let run = |cmd: &mut Command| {
+            let out = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e}"));
+            assert!(
+                out.status.success(),
+                "{cmd:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            String::from_utf8_lossy(&out.stdout).into_owned()
+        };
+        let munge = dir.join("munge");
+        for d in [&munge, &dir.join("state"), &dir.join("spool")] {
+            std::fs::create_dir_all(d).expect("mkdir");
+        }
+        let key = munge.join("munge.key");
+        run(Command::new("dd")
+            .args(["if=/dev/urandom", "bs=1024", "count=1", "status=none"])
+            .arg(format!("of={}", key.display())));
+        run(Command::new("chown")
+            .args(["-R", "munge:munge"])
+            .arg(&munge));
+        run(Command::new("chmod").arg("0400").arg(&key));
+        run(Command::new("chmod").arg("0711").arg(&munge));
+        let socket = munge.join("munge.socket");
+        let mut slurm = LocalSlurm {
+            dir: dir.to_path_buf(),
+            conf: dir.join("slurm.conf"),
+            children: vec![],
+        };
+        let log = |name: &str| std::fs::File::create(dir.join(name)).expect("log file");
+        slurm.children.push(
+            Command::new("setpriv")
+                .args([
+                    "--reuid=munge",
+                    "--regid=munge",
+                    "--clear-groups",
+                    "munged",
+                    "-F",
+                ])
+                .arg(format!("--socket={}", socket.display()))
+                .arg(format!("--key-file={}", key.display()))
+                .arg(format!("--log-file={}", munge.join("munged.log").display()))
+                .arg(format!("--pid-file={}", munge.join("munged.pid").display()))
+                .arg(format!(
+                    "--seed-file={}",
+                    munge.join("munged.seed").display()
+                ))
+                .stdout(log("munged.out"))
+                .stderr(log("munged.err"))
+                .spawn()
+                .expect("munged"),
+        );
+        // the node as slurmd sees it, with a small memory (RealMemory must not exceed
+        // the machine's)
+        let topo = run(Command::new("slurmd").arg("-C"));
+        let topo: Vec<&str> = topo
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .split_whitespace()
+            .filter(|w| !w.starts_with("NodeName=") && !w.starts_with("RealMemory="))
+            .collect();
+        // ports of their own, away from the default 6817/6818
+        let port = 20_000 + (std::process::id() % 10_000) * 2;
+        let d = dir.display();
+        let conf = format!(
+            "ClusterName=ringpack\nSlurmctldHost=localhost(127.0.0.1)\nSlurmctldPort={port}\n\
+             SlurmdPort={}\nAuthType=auth/munge\nAuthInfo=socket={}\nCredType=cred/munge\n\
+             SlurmUser=root\nSlurmdUser=root\nStateSaveLocation={d}/state\n\
+             SlurmdSpoolDir={d}/spool\nSlurmctldPidFile={d}/slurmctld.pid\n\
+             SlurmdPidFile={d}/slurmd.pid\nSlurmctldLogFile={d}/slurmctld.log\n\
+             SlurmdLogFile={d}/slurmd.log\nProctrackType=proctrack/linuxproc\n\
+             TaskPlugin=task/none\nSchedulerType=sched/backfill\nSelectType=select/cons_tres\n\
+             SchedulerParameters=batch_sched_delay=0\nDefMemPerCPU=100\n\
+             AccountingStorageType=accounting_storage/none\n\
+             JobAcctGatherType=jobacct_gather/none\nJobCompType=jobcomp/filetxt\n\
+             JobCompLoc={d}/jobcomp.txt\nReturnToService=2\nMpiDefault=none\n\
+             NodeName=localhost NodeAddr=127.0.0.1 {} RealMemory=1000 State=UNKNOWN\n\
+             PartitionName=debug Nodes=localhost Default=YES MaxTime=INFINITE State=UP\n",
+            port + 1,
+            socket.display(),
+            topo.join(" ")
+        );
+        std::fs::write(&slurm.conf, conf).expect("slurm.conf");
+        for (name, args) in [
+            ("slurmctld", vec!["-D"]),
+            ("slurmd", vec!["-D", "-N", "localhost"]),
+        ] {
+            slurm.children.push(
+                Command::new(name)
+                    .args(&args)
+                    .arg("-f")
+                    .arg(&slurm.conf)
+                    .env("SLURM_CONF", &slurm.conf)
+                    .stdout(log(&format!("{name}.out")))
+                    .stderr(log(&format!("{name}.err")))
+                    .spawn()
+                    .unwrap_or_else(|e| panic!("{name}: {e}")),
+            );
+        }
+        // up to an idle node (about a second here)
+        for _ in 0..240 {
+            if slurm
+                .cmd("sinfo")
+                .args(["-h", "-o", "%T"])
+                .output()
+                .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "idle")
+            {
+                return slurm;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(250));
+        }
+        panic!("the Slurm node did not come up: see {}", dir.display());
+    }
+
+    fn cmd(&self, name: &str) -> Command {
+        let mut c = Command::new(name);
+        c.env("SLURM_CONF", &self.conf);
+        c
+    }
+
+    /// Waits until the queue is empty (polling squeue; sbatch --wait polls only every
+    /// ~8 s).
+    fn wait_empty(&self) {
+        for _ in 0..1200 {
+            let out = self.cmd("squeue").arg("-h").output().expect("squeue");
+            if out.status.success() && String::from_utf8_lossy(&out.stdout).trim().is_empty() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(250));
+        }
+        panic!("the Slurm jobs did not finish: see {}", self.dir.display());
+    }
+}
+
+impl Drop for LocalSlurm {
+    fn drop(&mut self) {
+        let _ = self.cmd("scancel").args(["--user", "root"]).status();
+        for c in self.children.iter_mut().rev() {
+            let _ = Command::new("kill").arg(c.id().to_string()).status();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// `--emit slurm` against a real single-node Slurm started and stopped here: the array
+/// (two tasks of two cases) and the collect job it submits build the two-factor table.
+/// Needs Slurm and munge (`apt-get install -y --no-install-recommends slurmctld slurmd
+/// slurm-client munge`) and root; `RINGPACK_SKIP_SLURM=1` skips it where they are missing.
+#[cfg(unix)]
+#[test]
+fn slurm_array_runs_the_plan_and_collects_the_table() {
+    let missing: Vec<&str> = ["slurmctld", "slurmd", "sbatch", "munged", "setpriv"]
+        .into_iter()
+        .filter(|b| {
+            !Command::new("sh")
+                .args(["-c", &format!("command -v {b}")])
+                .output()
+                .is_ok_and(|o| o.status.success())
+        })
+        .collect();
+    if !missing.is_empty() {
+        assert!(
+            std::env::var("RINGPACK_SKIP_SLURM").is_ok_and(|v| v == "1"),
+            "missing {missing:?}: apt-get install -y --no-install-recommends slurmctld slurmd \
+             slurm-client munge (or RINGPACK_SKIP_SLURM=1)"
+        );
+        eprintln!("skipped: missing {missing:?}");
+        return;
+    }
+    // munged refuses a key below a group- or world-writable directory without the sticky
+    // bit: a directory of its own under /tmp
+    let root = std::path::PathBuf::from(format!("/tmp/ringpack-slurm-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let out = root.join("study");
+    let scripts = root.join("scripts");
+    let slurm = LocalSlurm::start(&root.join("slurm"));
+    let run = plan_study(&[
+        os("--plan"),
+        os(ISSUE_PLAN),
+        os("--out"),
+        out.as_os_str(),
+        os("--emit"),
+        os("slurm"),
+        scripts.as_os_str(),
+        os("--chunk"),
+        os("2"),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let submit = slurm
+        .cmd(scripts.join("submit.sh").to_str().expect("path"))
+        .current_dir(repo_root())
+        .output()
+        .expect("submit.sh");
+    assert!(
+        submit.status.success(),
+        "{}",
+        String::from_utf8_lossy(&submit.stderr)
+    );
+    slurm.wait_empty();
+    let (header, rows) = table(&out);
+    let status: Vec<&str> = rows.iter().map(|r| field(&header, r, "status")).collect();
+    assert_eq!(status, vec!["ok"; 4], "{rows:?}");
+    let logs: Vec<String> = std::fs::read_dir(scripts.join("logs"))
+        .expect("logs")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        logs.iter().filter(|l| l.starts_with("case_")).count(),
+        2,
+        "{logs:?}"
+    );
+    assert!(logs.iter().any(|l| l.starts_with("collect_")), "{logs:?}");
+    drop(slurm);
+    let _ = std::fs::remove_dir_all(&root);
 }

@@ -210,10 +210,18 @@ mod tests {
             ]
         };
         Table {
-            header: ["case", "status", "wall_seconds", "cycles", "x_m", "g", "blowby_l_per_min"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            header: [
+                "case",
+                "status",
+                "wall_seconds",
+                "cycles",
+                "x_m",
+                "g",
+                "blowby_l_per_min",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
             rows: vec![
                 row("2e-5", "a", "1.0", "ok"),
                 row("1e-5", "a", "2.0", "ok"),
@@ -245,6 +253,9 @@ mod tests {
         let e = comparison_figures(&table(), &["nope".into()], "t").expect_err("unknown");
         assert!(e.contains("`nope`"), "{e}");
         let figs = comparison_figures(&table(), &["blowby_l_per_min".into()], "t").expect("ok");
-        assert_eq!(figs.last().map(|f| f.name.as_str()), Some("compare_columns"));
+        assert_eq!(
+            figs.last().map(|f| f.name.as_str()),
+            Some("compare_columns")
+        );
     }
 }

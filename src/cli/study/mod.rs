@@ -63,7 +63,11 @@ pub struct StudyArgs {
     pub emit: Vec<String>,
     /// An extra `#SBATCH` option of the emitted scripts (repeatable), e.g.
     /// `--slurm-option=--partition=short`.
-    #[arg(long = "slurm-option", value_name = "OPTION", allow_hyphen_values = true)]
+    #[arg(
+        long = "slurm-option",
+        value_name = "OPTION",
+        allow_hyphen_values = true
+    )]
     pub slurm_options: Vec<String>,
     /// With `--plan`: run failed cases again (they are skipped like finished ones
     /// otherwise).

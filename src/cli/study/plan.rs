@@ -236,7 +236,10 @@ impl Plan {
             (Some(n), None) => RunLength::Cycles(n),
             (None, Some(u)) => {
                 if u.max_cycles == 0 {
-                    return Err(err("until_periodic.max_cycles", "must be at least 1".into()));
+                    return Err(err(
+                        "until_periodic.max_cycles",
+                        "must be at least 1".into(),
+                    ));
                 }
                 if !(u.tolerance > 0.0 && u.tolerance.is_finite()) {
                     return Err(err(
@@ -519,9 +522,7 @@ fn parse_levels(v: &Value) -> Result<Levels, String> {
                     if n > 1_000_000 {
                         return Err(format!("{n} values: too many"));
                     }
-                    (0..n)
-                        .map(|i| round12(start + i as f64 * step))
-                        .collect()
+                    (0..n).map(|i| round12(start + i as f64 * step)).collect()
                 }
                 (None, Some(c)) => {
                     let n = c
@@ -629,7 +630,10 @@ fn latin_hypercube(factors: &[Factor], samples: usize, seed: u64) -> Vec<Vec<Val
                 perm.swap(i, j);
             }
             perm.iter()
-                .map(|&s| f.levels.at_fraction((s as f64 + rng.next_f64()) / samples as f64))
+                .map(|&s| {
+                    f.levels
+                        .at_fraction((s as f64 + rng.next_f64()) / samples as f64)
+                })
                 .collect()
         })
         .collect();
@@ -669,7 +673,10 @@ design: full_factorial
     fn full_factorial_varies_the_first_factor_slowest() {
         let p = parse(ISSUE_PLAN).expect("plan");
         assert_eq!(p.run, RunLength::Cycles(1));
-        assert_eq!(p.set, vec![("solver.cells_per_flank".into(), Value::from(6))]);
+        assert_eq!(
+            p.set,
+            vec![("solver.cells_per_flank".into(), Value::from(6))]
+        );
         let cases = p.expand();
         assert_eq!(cases.len(), 4);
         let v = |c: usize, f: usize| as_f64(&cases[c].factors[f].1).unwrap_or(f64::NAN);
@@ -697,7 +704,10 @@ design: full_factorial
         let f: Vec<f64> = vals(1).iter().filter_map(as_f64).collect();
         assert_eq!(f, vec![0.0, -0.5, -1.0]);
         // integer ranges stay integers
-        assert_eq!(vals(2), vec![Value::from(4), Value::from(6), Value::from(8)]);
+        assert_eq!(
+            vals(2),
+            vec![Value::from(4), Value::from(6), Value::from(8)]
+        );
         assert_eq!(p.expand().len(), 5 * 3 * 3);
     }
 
@@ -707,9 +717,17 @@ design: full_factorial
             .expect("plan");
         let c = p.expand();
         assert_eq!(c.len(), 3);
-        assert_eq!(c[1].factors, vec![("a".into(), Value::from(2)), ("b".into(), Value::from(false))]);
-        let e = parse("base: a.yaml\ncycles: 1\ndesign: zipped\nfactors:\n  a: [1, 2, 3]\n  b: [1, 2]\n")
-            .expect_err("lengths differ");
+        assert_eq!(
+            c[1].factors,
+            vec![
+                ("a".into(), Value::from(2)),
+                ("b".into(), Value::from(false))
+            ]
+        );
+        let e = parse(
+            "base: a.yaml\ncycles: 1\ndesign: zipped\nfactors:\n  a: [1, 2, 3]\n  b: [1, 2]\n",
+        )
+        .expect_err("lengths differ");
         assert_eq!(e.key, "factors.b");
         assert!(e.message.contains("same number"), "{e}");
     }
@@ -722,8 +740,14 @@ design: full_factorial
         let p = parse(text).expect("plan");
         let a = p.expand();
         assert_eq!(a.len(), 8);
-        assert_eq!(a, parse(text).expect("plan").expand(), "same seed, same cases");
-        let other = parse(&text.replace("seed: 7", "seed: 8")).expect("plan").expand();
+        assert_eq!(
+            a,
+            parse(text).expect("plan").expand(),
+            "same seed, same cases"
+        );
+        let other = parse(&text.replace("seed: 7", "seed: 8"))
+            .expect("plan")
+            .expand();
         assert_ne!(a, other, "another seed, other cases");
         // one case in each eighth of x's and of y's range
         for (k, lo, w) in [(0, 0.0, 1.0), (1, -1.0, 0.125)] {
@@ -735,7 +759,10 @@ design: full_factorial
             assert_eq!(strata, (0..8).collect::<Vec<_>>(), "factor {k}");
         }
         // a list is cut into equal shares: four cases at each level
-        let tens = a.iter().filter(|c| c.factors[2].1 == Value::from(10)).count();
+        let tens = a
+            .iter()
+            .filter(|c| c.factors[2].1 == Value::from(10))
+            .count();
         assert_eq!(tens, 4);
     }
 
@@ -744,18 +771,66 @@ design: full_factorial
         let cases = [
             ("base: a.yaml\nfactors:\n  a: [1]\n", "cycles", "missing"),
             ("base: a.yaml\ncycles: 0\n", "cycles", "at least 1"),
-            ("base: a.yaml\ncycles: 1\ndesign: sobol\n", "design", "unknown design"),
-            ("base: a.yaml\ncycles: 1\nfactors:\n  a: 3\n", "factors.a", "under `set`"),
-            ("base: a.yaml\ncycles: 1\nfactors:\n  a: []\n", "factors.a", "empty"),
-            ("base: a.yaml\ncycles: 1\nfactors:\n  a: {min: 0, max: 1}\n", "factors.a", "latin_hypercube"),
-            ("base: a.yaml\ncycles: 1\nfactors:\n  a: {start: 0, stop: 1}\n", "factors.a", "step or count"),
-            ("base: a.yaml\ncycles: 1\nfactors:\n  a: {start: 0, stop: 1, step: -1}\n", "factors.a", "does not lead"),
-            ("base: a.yaml\ncycles: 1\nfactors:\n  'a..b': [1]\n", "factors.a..b", "empty name"),
-            ("base: a.yaml\ncycles: 1\nset:\n  a: 1\nfactors:\n  a: [1]\n", "factors.a", "also fixed"),
-            ("base: a.yaml\ncycles: 1\ndesign: latin_hypercube\n", "samples", "missing"),
-            ("base: a.yaml\ncycles: 1\nseed: 3\n", "seed", "latin_hypercube"),
-            ("base: a.yaml\ncycles: 1\nfactor:\n  a: [1]\n", "(plan)", "unknown field `factor`"),
-            ("base: a.yaml\ncycles: 1\nuntil_periodic: {max_cycles: 5, tolerance: 0.01}\n", "cycles", "not both"),
+            (
+                "base: a.yaml\ncycles: 1\ndesign: sobol\n",
+                "design",
+                "unknown design",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nfactors:\n  a: 3\n",
+                "factors.a",
+                "under `set`",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nfactors:\n  a: []\n",
+                "factors.a",
+                "empty",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nfactors:\n  a: {min: 0, max: 1}\n",
+                "factors.a",
+                "latin_hypercube",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nfactors:\n  a: {start: 0, stop: 1}\n",
+                "factors.a",
+                "step or count",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nfactors:\n  a: {start: 0, stop: 1, step: -1}\n",
+                "factors.a",
+                "does not lead",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nfactors:\n  'a..b': [1]\n",
+                "factors.a..b",
+                "empty name",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nset:\n  a: 1\nfactors:\n  a: [1]\n",
+                "factors.a",
+                "also fixed",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\ndesign: latin_hypercube\n",
+                "samples",
+                "missing",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nseed: 3\n",
+                "seed",
+                "latin_hypercube",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nfactor:\n  a: [1]\n",
+                "factor",
+                "unknown field `factor`",
+            ),
+            (
+                "base: a.yaml\ncycles: 1\nuntil_periodic: {max_cycles: 5, tolerance: 0.01}\n",
+                "cycles",
+                "not both",
+            ),
         ];
         for (text, key, msg) in cases {
             let e = parse(text).expect_err(text);

@@ -130,12 +130,8 @@ pub fn resolve(plan: &Plan, cases: Vec<PlanCase>) -> Result<Vec<ResolvedCase>, C
     cases
         .into_iter()
         .map(|case| {
-            let overrides: Vec<(String, Value)> = plan
-                .set
-                .iter()
-                .chain(&case.factors)
-                .cloned()
-                .collect();
+            let overrides: Vec<(String, Value)> =
+                plan.set.iter().chain(&case.factors).cloned().collect();
             let loaded = Config::load_layered(&plan.files, &overrides, DEFAULT_NODE_NAME);
             let (config, text) = match loaded {
                 Ok(c) => {
@@ -148,8 +144,10 @@ pub fn resolve(plan: &Plan, cases: Vec<PlanCase>) -> Result<Vec<ResolvedCase>, C
                 Err(e) => {
                     let files: Vec<String> =
                         plan.files.iter().map(|f| f.display().to_string()).collect();
-                    let o: Vec<(String, serde_json::Value)> =
-                        overrides.iter().map(|(k, v)| (k.clone(), json(v))).collect();
+                    let o: Vec<(String, serde_json::Value)> = overrides
+                        .iter()
+                        .map(|(k, v)| (k.clone(), json(v)))
+                        .collect();
                     let t = serde_json::to_string(&(files, o)).unwrap_or_default();
                     (Err(e.to_string()), format!("invalid\n{t}\n{run_key}"))
                 }

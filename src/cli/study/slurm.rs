@@ -35,8 +35,7 @@ pub struct SlurmJob {
 /// Quotes `s` for a POSIX shell (single quotes).
 pub fn shell_quote(s: &str) -> String {
     if !s.is_empty()
-        && s
-            .chars()
+        && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c))
     {
         s.to_string()
@@ -59,7 +58,10 @@ impl SlurmJob {
     pub fn array_script(&self, logs: &Path) -> String {
         let mut s = String::from("#!/bin/bash\n");
         s.push_str("#SBATCH --job-name=ringpack-study\n");
-        s.push_str(&format!("#SBATCH --array=0-{}\n", self.tasks().saturating_sub(1)));
+        s.push_str(&format!(
+            "#SBATCH --array=0-{}\n",
+            self.tasks().saturating_sub(1)
+        ));
         s.push_str("#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n");
         s.push_str(&format!("#SBATCH --chdir={}\n", q(&self.workdir)));
         s.push_str(&format!(

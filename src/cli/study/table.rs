@@ -37,7 +37,9 @@ impl Table {
 
     /// Rows whose status is `ok`.
     pub fn ok_rows(&self) -> impl Iterator<Item = &Vec<String>> {
-        self.rows.iter().filter(|r| r.get(1).is_some_and(|s| s == "ok"))
+        self.rows
+            .iter()
+            .filter(|r| r.get(1).is_some_and(|s| s == "ok"))
     }
 
     /// Number of rows of each status: (ok, failed, pending).
@@ -47,8 +49,9 @@ impl Table {
     }
 }
 
-/// Flattens the numbers (and booleans) of a JSON document into `(dotted name, text)`, array
-/// elements that have a `name` named by it, others by their index; strings are left out.
+/// Flattens the numbers (and booleans) of a JSON document into `(dotted name, text)`, keys
+/// in name order, array elements that have a `name` named by it (in array order), others
+/// by their index; strings are left out.
 pub fn flatten_numbers(v: &Json) -> Vec<(String, String)> {
     let mut out = Vec::new();
     walk(v, "", &mut out);
@@ -112,7 +115,10 @@ pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, CliError> {
             .map(Some)
             .map_err(|e| CliError::Usage(format!("{}: not a study manifest: {e}", p.display()))),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(CliError::Usage(format!("{}: cannot read: {e}", p.display()))),
+        Err(e) => Err(CliError::Usage(format!(
+            "{}: cannot read: {e}",
+            p.display()
+        ))),
     }
 }
 
@@ -171,10 +177,7 @@ pub fn collect(dir: &Path) -> Result<Table, CliError> {
         }
         per_case.push((Some(rec), figures));
     }
-    let mut header: Vec<String> = FIXED
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut header: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
     header.extend(factors.iter().cloned());
     header.extend(summary_columns.iter().cloned());
     header.push("error".into());
@@ -249,22 +252,23 @@ mod tests {
         .expect("json");
         let f = flatten_numbers(&j);
         let names: Vec<&str> = f.iter().map(|(k, _)| k.as_str()).collect();
+        // keys in name order (serde_json's map), array entries in their order
         assert_eq!(
             names,
             vec![
-                "cycles",
                 "blowby_l_per_min",
+                "cycles",
                 "gas",
-                "ring.top.lift_min_m",
-                "ring.top.oil_flow_accumulated_kg.tod",
-                "ring.top.oil_flow_accumulated_kg.bod",
-                "region.cylinder.pressure_max_pa",
                 "list.0",
-                "list.1"
+                "list.1",
+                "region.cylinder.pressure_max_pa",
+                "ring.top.lift_min_m",
+                "ring.top.oil_flow_accumulated_kg.bod",
+                "ring.top.oil_flow_accumulated_kg.tod",
             ]
         );
         assert_eq!(f[2].1, "", "null (NaN) is an empty field");
-        assert_eq!(f[6].1, "15000000.0");
+        assert_eq!(f[5].1, "15000000.0");
     }
 
     #[test]
