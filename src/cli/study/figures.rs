@@ -15,7 +15,8 @@ use crate::cli::plot::{Figure, Kind, Panel, Series};
 /// hypercube's) and the second factor is not used.
 pub const MAX_GROUPS: usize = 8;
 
-/// The display scale and unit of a column or key, from its unit suffix.
+/// The display scale and unit of a column or key, from the unit suffix of its last dotted
+/// segment that has one.
 pub fn display_unit(name: &str) -> (f64, &'static str) {
     const UNITS: [(&str, f64, &str); 9] = [
         ("_kg_per_cycle", 1e6, "mg per cycle"),
@@ -28,9 +29,10 @@ pub fn display_unit(name: &str) -> (f64, &'static str) {
         ("_k", 1.0, "K"),
         ("_s", 1.0, "s"),
     ];
-    UNITS
-        .iter()
-        .find(|(s, _, _)| name.ends_with(s))
+    // the last dotted segment with a unit suffix: `ring.top.oil_flow_accumulated_kg.bod`
+    // is in kg
+    name.rsplit('.')
+        .find_map(|seg| UNITS.iter().find(|(s, _, _)| seg.ends_with(s)))
         .map_or((1.0, ""), |&(_, k, u)| (k, u))
 }
 
@@ -246,6 +248,15 @@ mod tests {
         // the failed case is not drawn
         assert_eq!(p.series[1].points.len(), 1);
         assert_eq!(p.x_label, "x_m (µm)");
+    }
+
+    #[test]
+    fn units_come_from_the_last_segment_with_a_suffix() {
+        assert_eq!(display_unit("ring.top.oil_flow_accumulated_kg.bod"), (1e6, "mg"));
+        assert_eq!(display_unit("rings.second.reservoirs.bod_m"), (1e6, "µm"));
+        assert_eq!(display_unit("reverse_flow_kg_per_cycle"), (1e6, "mg per cycle"));
+        assert_eq!(display_unit("region.land_2.pressure_max_pa"), (1e-5, "bar"));
+        assert_eq!(display_unit("steps_per_cycle"), (1.0, ""));
     }
 
     #[test]
