@@ -151,10 +151,11 @@ pub fn comparison_figures(t: &Table, compare: &[String], tag: &str) -> Result<Ve
     };
     let figure = |name: String, title: String, cols: Vec<String>| -> Option<Figure> {
         let panels: Vec<Panel> = cols.iter().filter_map(|c| panel(c)).collect();
-        (!panels.is_empty()).then(|| Figure {
+        let columns = if panels.len() > 2 { 2 } else { 1 };
+        (!panels.is_empty()).then_some(Figure {
             name,
             title,
-            columns: if panels.len() > 2 { 2 } else { 1 },
+            columns,
             panels,
         })
     };
@@ -252,9 +253,15 @@ mod tests {
 
     #[test]
     fn units_come_from_the_last_segment_with_a_suffix() {
-        assert_eq!(display_unit("ring.top.oil_flow_accumulated_kg.bod"), (1e6, "mg"));
+        assert_eq!(
+            display_unit("ring.top.oil_flow_accumulated_kg.bod"),
+            (1e6, "mg")
+        );
         assert_eq!(display_unit("rings.second.reservoirs.bod_m"), (1e6, "µm"));
-        assert_eq!(display_unit("reverse_flow_kg_per_cycle"), (1e6, "mg per cycle"));
+        assert_eq!(
+            display_unit("reverse_flow_kg_per_cycle"),
+            (1e6, "mg per cycle")
+        );
         assert_eq!(display_unit("region.land_2.pressure_max_pa"), (1e-5, "bar"));
         assert_eq!(display_unit("steps_per_cycle"), (1.0, ""));
     }

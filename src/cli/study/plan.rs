@@ -759,10 +759,7 @@ design: full_factorial
             assert_eq!(strata, (0..8).collect::<Vec<_>>(), "factor {k}");
         }
         // a list is cut into equal shares: four cases at each level
-        let tens = a
-            .iter()
-            .filter(|c| c.factors[2].1 == Value::from(10))
-            .count();
+        let tens = a.iter().filter(|c| c.factors[2].1 == 10).count();
         assert_eq!(tens, 4);
     }
 

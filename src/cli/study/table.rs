@@ -107,6 +107,9 @@ fn json_text(v: &Json) -> String {
     }
 }
 
+/// A case's record (none: pending) and its flattened summary figures.
+type CaseFigures<'a> = (Option<&'a CaseRecord>, Vec<(String, String)>);
+
 /// Reads the manifest of `dir`, if there is one.
 pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, CliError> {
     let p = dir.join(MANIFEST);
@@ -154,7 +157,7 @@ pub fn collect(dir: &Path) -> Result<Table, CliError> {
         }
     };
     let mut summary_columns: Vec<String> = Vec::new();
-    let mut per_case: Vec<(Option<&CaseRecord>, Vec<(String, String)>)> = Vec::new();
+    let mut per_case: Vec<CaseFigures> = Vec::new();
     for c in &cases {
         let Some((path, rec)) = finished.get(&c.key) else {
             per_case.push((None, vec![]));
