@@ -19,26 +19,27 @@ use std::path::Path;
 use ringpack::io::config::Config;
 use ringpack::io::trace::load_engine_cycle;
 use ringpack::physics::geometry::GRADED_FLANK_GRID_CLUSTERING;
-use ringpack::run::accuracy::{record_cycles, CycleRecord};
+use ringpack::run::accuracy::record_cycles;
+use ringpack::run::figures::CycleFigures;
 
-fn run(cells: usize) -> CycleRecord {
+fn run(cells: usize) -> CycleFigures {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
     let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = cells;
     cfg.solver.flank_grid_clustering = GRADED_FLANK_GRID_CLUSTERING;
     let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");
-    record_cycles(&cfg.ring_pack, &cfg.solver, &cycle, 0.25, 1.0, 1)
+    record_cycles(&cfg.ring_pack, &cfg.solver, &cycle, 0.25, 1)
         .unwrap_or_else(|e| panic!("{cells} cells: {e}"))
         .remove(0)
 }
 
 /// Largest oil difference between two runs over the rings and reservoirs, each relative to
 /// its ring's largest reservoir flow in `fine`; and the blowby's relative difference.
-fn differences(coarse: &CycleRecord, fine: &CycleRecord) -> (f64, f64) {
+fn differences(coarse: &CycleFigures, fine: &CycleFigures) -> (f64, f64) {
     let mut oil = 0.0f64;
-    for (c, f) in coarse.reservoir_oil_kg.iter().zip(&fine.reservoir_oil_kg) {
-        let largest = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (a, b) in c.iter().zip(f) {
+    for (c, f) in coarse.rings.iter().zip(&fine.rings) {
+        let largest = f.largest_reservoir_oil_kg();
+        for (a, b) in c.reservoir_oil_kg.iter().zip(&f.reservoir_oil_kg) {
             oil = oil.max((a - b).abs() / largest);
         }
     }
@@ -48,12 +49,17 @@ fn differences(coarse: &CycleRecord, fine: &CycleRecord) -> (f64, f64) {
 
 #[test]
 fn per_cycle_oil_flows_converge_at_first_order_or_better() {
-    let runs: Vec<CycleRecord> = [6, 12, 24].into_iter().map(run).collect();
+    let runs: Vec<CycleFigures> = [6, 12, 24].into_iter().map(run).collect();
     for (n, r) in [6, 12, 24].iter().zip(&runs) {
         let mg: Vec<Vec<String>> = r
-            .reservoir_oil_kg
+            .rings
             .iter()
-            .map(|ring| ring.iter().map(|v| format!("{:+.3}", v * 1e6)).collect())
+            .map(|ring| {
+                ring.reservoir_oil_kg
+                    .iter()
+                    .map(|v| format!("{:+.3}", v * 1e6))
+                    .collect()
+            })
             .collect();
         println!(
             "{n:3} cells: blowby {:.4e} kg, oil [TOD, TID, BID, BOD] mg {mg:?}",

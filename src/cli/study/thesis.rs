@@ -19,64 +19,18 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use super::plot::{
+use super::StudyArgs;
+use crate::cli::plot::{
     build_figures, groove_figure, register_font, write_figure, Figure, GrooveSample, Kind, Panel,
     Series, BLACK_INDEX,
 };
-use super::simulate::{parse_periodic_tolerance, run_to_dir, RunLength, RunProgress};
-use super::{load_model, samples_per_cycle, CliError};
+use crate::cli::simulate::{run_to_dir, RunLength, RunProgress};
+use crate::cli::{load_model, samples_per_cycle, CliError};
 use crate::io::config::parse_override;
 use crate::io::read_output::{read_simulate_output, SimulateOutput, TimeSeries};
-use crate::run::periodic::DEFAULT_TOLERANCE;
-
-/// Options of `ringpack study`.
-#[derive(Debug, Clone, Args)]
-pub struct StudyArgs {
-    /// The study to run (see `--list`).
-    #[arg(value_name = "NAME", required_unless_present = "list")]
-    pub name: Option<String>,
-    /// Print the studies, their thesis sections and cases, and exit.
-    #[arg(long)]
-    pub list: bool,
-    /// Output directory; the study writes into `<DIR>/<NAME>/`.
-    #[arg(long, value_name = "DIR", default_value = "studies/")]
-    pub out: PathBuf,
-    /// Cases run at the same time (default: the available cores).
-    #[arg(long, value_name = "N")]
-    pub jobs: Option<usize>,
-    /// Control volumes per flank for every case (overrides `solver.cells_per_flank`).
-    #[arg(long, value_name = "N")]
-    pub cells: Option<usize>,
-    /// Engine cycles per case (default: the study's); with `--until-periodic`, the most
-    /// cycles per case.
-    #[arg(long, value_name = "N")]
-    pub cycles: Option<u32>,
-    /// Run every case until its periodic state (as `ringpack simulate --until-periodic`),
-    /// at most `--cycles` cycles; `study.csv` says per case whether it got there.
-    #[arg(long)]
-    pub until_periodic: bool,
-    /// With `--until-periodic`: the tolerance of the periodic test (as `ringpack
-    /// simulate --periodic-tolerance`).
-    #[arg(long, value_name = "X", default_value_t = DEFAULT_TOLERANCE, requires = "until_periodic",
-          value_parser = parse_periodic_tolerance)]
-    pub periodic_tolerance: f64,
-    /// Run only this case (repeatable; names as in `--list`).
-    #[arg(long = "case", value_name = "CASE")]
-    pub cases: Vec<String>,
-    /// Directory of the shipped configurations the cases derive from.
-    #[arg(long, value_name = "DIR", default_value = "config")]
-    pub config_dir: PathBuf,
-    /// Override a configuration key in every case (repeatable), as `ringpack simulate
-    /// -p`; applied after the study's and the case's own overrides, so a key a study
-    /// sweeps makes every case the same. E.g. `-p
-    /// rings.top.inner_reservoirs_follow_groove_oil=true`.
-    #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
-}
 
 /// One case of a study: a configuration and its overrides.
 #[derive(Debug, Clone, PartialEq)]
@@ -497,7 +451,11 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
         models.push((all.join(";"), model));
     }
     register_font()?;
-    let dir = args.out.join(study.name);
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("studies/"))
+        .join(study.name);
     std::fs::create_dir_all(dir.join("figures")).map_err(|source| CliError::OutputDir {
         path: dir.join("figures"),
         source,
@@ -630,7 +588,7 @@ pub fn run(args: &StudyArgs) -> Result<(), CliError> {
 fn run_case(
     case: &Case,
     overrides: &str,
-    model: &super::Model,
+    model: &crate::cli::Model,
     length: RunLength,
     study: &Study,
     dir: &Path,
