@@ -475,3 +475,60 @@ fn groove_oil_leaving_its_volume_is_one_warning_and_the_samples_go_on() {
         d[0].message
     );
 }
+
+#[test]
+fn absurd_crank_angles_are_rejected_and_do_not_poison_the_unwrap() {
+    let mut rig = Rig::new();
+    then_valid(&mut rig, 0, 3);
+    let mut k = 3;
+    for bad in [1e16, 1e17, 1e300, -1e300, 2e9] {
+        // On the pressure message, on the kinematics message, on both.
+        for which in 0..3 {
+            let (mut p, mut m) = rig.msgs(k);
+            if which != 1 {
+                p.crank_angle = bad;
+            }
+            if which != 0 {
+                m.crank_angle = bad;
+            }
+            let ev = rig.send(p.clone(), m);
+            expect_diag(
+                &ev,
+                Reason::BadCrankAngle,
+                DiagnosticStatus::ERROR,
+                p.header.stamp,
+            );
+            assert!(outputs(&ev).is_empty(), "{ev:#?}");
+            k += 1;
+        }
+        // The next valid sample continues from the last processed one: no jump, no restart,
+        // and its output carries its own (unwrapped) angle.
+        let (p, m) = rig.msgs(k);
+        let angle = p.crank_angle;
+        let ev = rig.send(p.clone(), m);
+        assert_eq!(outputs(&ev), vec![p.header.stamp], "{ev:#?}");
+        assert!(diags(&ev).is_empty(), "{ev:#?}");
+        let out = ev
+            .iter()
+            .find_map(|e| match e {
+                Event::Outputs(o) => Some(o.ring_states.crank_angle),
+                _ => None,
+            })
+            .unwrap();
+        assert!((out - angle).abs() < 1e-9, "{out} vs {angle}");
+        k += 1;
+    }
+    assert_eq!(rig.core.counters.restarts, 0);
+    // A later jump is still flagged.
+    let (mut p, mut m) = rig.msgs(k);
+    p.crank_angle += 1.0;
+    m.crank_angle = p.crank_angle;
+    let ev = rig.send(p.clone(), m);
+    expect_diag(
+        &ev,
+        Reason::CrankAngleJump,
+        DiagnosticStatus::WARN,
+        p.header.stamp,
+    );
+    assert_eq!(rig.core.counters.restarts, 1);
+}

@@ -144,10 +144,14 @@ async fn main() -> ExitCode {
     match run(&ctx, &resolver, &cycle, &opts).await {
         Ok(s) => {
             println!(
-                "engine-cycle-publisher: {} samples sent in {:.3} s, {} rejected by the node, {} lockstep timeouts, {} publish failures",
-                s.samples_sent, s.wall_time_s, s.rejected_by_node, s.lockstep_timeouts, s.publish_failures
+                "engine-cycle-publisher: {} samples sent in {:.3} s, {} rejected by the node, {} lockstep timeouts, {} publish failures, {} never confirmed by the node",
+                s.samples_sent, s.wall_time_s, s.rejected_by_node, s.lockstep_timeouts, s.publish_failures, s.unconfirmed
             );
-            if s.lockstep_timeouts > 0 || s.publish_failures > 0 || s.rejected_by_node > 0 {
+            if s.lockstep_timeouts > 0
+                || s.publish_failures > 0
+                || s.rejected_by_node > 0
+                || s.unconfirmed > 0
+            {
                 ExitCode::from(1)
             } else {
                 ExitCode::SUCCESS

@@ -19,6 +19,7 @@ use crate::io::trace::{load_engine_cycle, TraceError};
 use crate::physics::engine::EngineCycle;
 use crate::run::simulation::SimError;
 
+pub mod bag;
 pub mod bench;
 pub mod plot;
 pub mod record;
@@ -63,6 +64,8 @@ pub enum Command {
     /// (MCAP) directory, until Ctrl-C, --duration or --idle-timeout. Takes --ros-args
     /// (-r __ns:=NS, topic remaps) like the node.
     Record(record::RecordArgs),
+    /// Recordings: `ringpack bag repair DIR` makes one whose writer was killed readable.
+    Bag(bag::BagArgs),
 }
 
 /// Options shared by the subcommands: which model to run.
@@ -126,6 +129,9 @@ pub enum CliError {
     /// `ringpack record` failed (DDS, or the bag).
     #[error("record: {0}")]
     Record(String),
+    /// `ringpack bag` failed.
+    #[error("bag: {0}")]
+    Bag(#[from] crate::io::bag::BagError),
 }
 
 /// A loaded model: the configuration (with overrides applied) and its engine cycle.
@@ -198,6 +204,7 @@ pub fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Plot(args) => plot::run(&args),
         Command::Study(args) => study::run(&args),
+        Command::Bag(args) => bag::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

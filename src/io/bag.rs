@@ -23,6 +23,16 @@
 //!   file paths, duration, starting time, message count, every topic with its metadata and
 //!   count, per-file information, `ros_distro`.
 //!
+//! # Crash safety
+//! `metadata.yaml` is written when the bag is created and rewritten (to a temporary file,
+//! then renamed) every [`FLUSH_INTERVAL`], when the open chunk is closed and written out
+//! ([`mcap::Writer::flush`]), so a writer killed at any moment leaves a `metadata.yaml` and an
+//! MCAP file whose data section is complete up to the last flush: what arrived in the last
+//! [`FLUSH_INTERVAL`] may be lost. Such a file has no summary and no end magic, which indexed
+//! readers need; [`repair`] (`ringpack bag repair DIR`, as `ros2 bag reindex` does for
+//! rosbag2) rewrites it from its complete records with a summary, and `metadata.yaml` from its
+//! messages.
+//!
 //! [`BagReader`] reads such a directory (or a single `.mcap` file) back with the `mcap`
 //! crate's reader.
 
@@ -30,6 +40,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +63,9 @@ pub const DEFINITION_SEPARATOR: &str =
     "================================================================================";
 /// Target uncompressed chunk size, bytes.
 pub const CHUNK_SIZE_BYTES: u64 = 1 << 20;
+/// How often an open bag writes its open chunk out and rewrites `metadata.yaml`: the most
+/// recording time a killed writer loses.
+pub const FLUSH_INTERVAL: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// A failed bag operation, naming the file or topic concerned.
 #[derive(Debug, thiserror::Error)]
@@ -277,6 +291,10 @@ pub struct BagWriter {
     schemas: HashMap<String, u16>,
     log_time_range: Option<(u64, u64)>,
     sequence: u32,
+    /// When the open chunk and `metadata.yaml` were last written out.
+    flushed: Instant,
+    /// Messages written since.
+    unflushed: u64,
 }
 
 impl std::fmt::Debug for BagWriter {
@@ -315,25 +333,8 @@ impl BagWriter {
             .unwrap_or_else(|| "rosbag2".to_string());
         let file_name = format!("{stem}_0.mcap");
         let mcap_path = dir.join(&file_name);
-        let file = File::create(&mcap_path).map_err(|source| BagError::Io {
-            path: mcap_path.clone(),
-            what: "cannot create",
-            source,
-        })?;
-        let options = mcap::WriteOptions::new()
-            .profile(PROFILE)
-            .library(format!("ringpack-{}", env!("CARGO_PKG_VERSION")))
-            .compression(Some(mcap::Compression::Zstd))
-            // Compress on the calling thread: a node must not grow a thread pool per bag.
-            .compression_threads(0)
-            .chunk_size(Some(CHUNK_SIZE_BYTES));
-        let writer = options
-            .create(BufWriter::new(file))
-            .map_err(|e| BagError::Mcap {
-                path: mcap_path.clone(),
-                message: e.to_string(),
-            })?;
-        Ok(Self {
+        let writer = mcap_writer(&mcap_path)?;
+        let bag = Self {
             dir: dir.to_path_buf(),
             file_name,
             mcap_path,
@@ -342,7 +343,35 @@ impl BagWriter {
             schemas: HashMap::new(),
             log_time_range: None,
             sequence: 0,
-        })
+            flushed: Instant::now(),
+            unflushed: 0,
+        };
+        write_metadata_file(&bag.dir, &bag.info())?;
+        Ok(bag)
+    }
+
+    /// Writes the open chunk out and rewrites `metadata.yaml` if [`FLUSH_INTERVAL`] has
+    /// passed since the last time and messages came since; `write` calls it, and a caller
+    /// that may go quiet for a while calls it periodically.
+    pub fn flush_if_due(&mut self) -> Result<(), BagError> {
+        if self.unflushed > 0 && self.flushed.elapsed() >= FLUSH_INTERVAL {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the open chunk out (to the file, not necessarily to the disk) and rewrites
+    /// `metadata.yaml` with the counts so far.
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        let Some(w) = self.writer.as_mut() else {
+            return Err(BagError::Finished(self.dir.clone()));
+        };
+        if let Err(e) = w.flush() {
+            return Err(self.mcap_err(e));
+        }
+        self.flushed = Instant::now();
+        self.unflushed = 0;
+        write_metadata_file(&self.dir, &self.info())
     }
 
     /// The bag directory.
@@ -439,51 +468,27 @@ impl BagWriter {
             None => (log_time_ns, log_time_ns),
             Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
         });
-        Ok(())
+        self.unflushed += 1;
+        self.flush_if_due()
     }
 
     /// The `metadata.yaml` contents for what was written so far.
     pub fn info(&self) -> BagInfo {
-        let (start, end) = self.log_time_range.unwrap_or((0, 0));
-        let duration = Duration {
-            nanoseconds: end - start,
-        };
-        let starting_time = StartingTime {
-            nanoseconds_since_epoch: start,
-        };
-        let message_count = self.message_count();
-        BagInfo {
-            version: METADATA_VERSION,
-            storage_identifier: STORAGE_IDENTIFIER.into(),
-            relative_file_paths: vec![self.file_name.clone()],
-            duration,
-            starting_time,
-            message_count,
-            topics_with_message_count: self
-                .topics
-                .iter()
-                .map(|t| TopicWithMessageCount {
-                    topic_metadata: TopicMetadata {
-                        name: t.topic.name.clone(),
-                        type_name: t.topic.type_name.clone(),
-                        serialization_format: MESSAGE_ENCODING.into(),
-                        offered_qos_profiles: t.topic.qos.to_rosbag2_yaml(),
-                        type_description_hash: String::new(),
-                    },
-                    message_count: t.count,
-                })
-                .collect(),
-            compression_format: String::new(),
-            compression_mode: String::new(),
-            files: vec![FileInformation {
-                path: self.file_name.clone(),
-                starting_time,
-                duration,
-                message_count,
-            }],
-            custom_data: None,
-            ros_distro: ROS_DISTRO.into(),
-        }
+        let topics: Vec<_> = self
+            .topics
+            .iter()
+            .map(|t| TopicWithMessageCount {
+                topic_metadata: TopicMetadata {
+                    name: t.topic.name.clone(),
+                    type_name: t.topic.type_name.clone(),
+                    serialization_format: MESSAGE_ENCODING.into(),
+                    offered_qos_profiles: t.topic.qos.to_rosbag2_yaml(),
+                    type_description_hash: String::new(),
+                },
+                message_count: t.count,
+            })
+            .collect();
+        bag_info(&self.file_name, topics, self.log_time_range)
     }
 
     /// Finishes the bag: the last chunk, the `rosbag2` metadata record and the summary
@@ -515,21 +520,288 @@ impl BagWriter {
             what: "cannot write",
             source,
         })?;
-        let meta_path = self.dir.join("metadata.yaml");
-        let text = serde_yaml_ng::to_string(&MetadataFile {
-            rosbag2_bagfile_information: info.clone(),
-        })
-        .map_err(|e| BagError::Metadata {
-            path: meta_path.clone(),
+        write_metadata_file(&self.dir, &info)?;
+        Ok(info)
+    }
+}
+
+/// A new MCAP file at `path` with the options of every ringpack bag.
+fn mcap_writer(path: &Path) -> Result<mcap::Writer<BufWriter<File>>, BagError> {
+    let file = File::create(path).map_err(|source| BagError::Io {
+        path: path.to_path_buf(),
+        what: "cannot create",
+        source,
+    })?;
+    mcap::WriteOptions::new()
+        .profile(PROFILE)
+        .library(format!("ringpack-{}", env!("CARGO_PKG_VERSION")))
+        .compression(Some(mcap::Compression::Zstd))
+        // Compress on the calling thread: a node must not grow a thread pool per bag.
+        .compression_threads(0)
+        .chunk_size(Some(CHUNK_SIZE_BYTES))
+        .create(BufWriter::new(file))
+        .map_err(|e| BagError::Mcap {
+            path: path.to_path_buf(),
             message: e.to_string(),
-        })?;
-        std::fs::write(&meta_path, text).map_err(|source| BagError::Io {
+        })
+}
+
+/// The metadata of a one-file bag: its topics with their counts and the log-time range.
+fn bag_info(
+    file_name: &str,
+    topics: Vec<TopicWithMessageCount>,
+    log_time_range: Option<(u64, u64)>,
+) -> BagInfo {
+    let (start, end) = log_time_range.unwrap_or((0, 0));
+    let duration = Duration {
+        nanoseconds: end - start,
+    };
+    let starting_time = StartingTime {
+        nanoseconds_since_epoch: start,
+    };
+    let message_count = topics.iter().map(|t| t.message_count).sum();
+    BagInfo {
+        version: METADATA_VERSION,
+        storage_identifier: STORAGE_IDENTIFIER.into(),
+        relative_file_paths: vec![file_name.to_string()],
+        duration,
+        starting_time,
+        message_count,
+        topics_with_message_count: topics,
+        compression_format: String::new(),
+        compression_mode: String::new(),
+        files: vec![FileInformation {
+            path: file_name.to_string(),
+            starting_time,
+            duration,
+            message_count,
+        }],
+        custom_data: None,
+        ros_distro: ROS_DISTRO.into(),
+    }
+}
+
+/// Writes `DIR/metadata.yaml` through a temporary file and a rename, so that a reader (or a
+/// crash) never sees it half written.
+fn write_metadata_file(dir: &Path, info: &BagInfo) -> Result<(), BagError> {
+    let meta_path = dir.join("metadata.yaml");
+    let text = serde_yaml_ng::to_string(&MetadataFile {
+        rosbag2_bagfile_information: info.clone(),
+    })
+    .map_err(|e| BagError::Metadata {
+        path: meta_path.clone(),
+        message: e.to_string(),
+    })?;
+    let tmp = dir.join(".metadata.yaml.tmp");
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, &meta_path))
+        .map_err(|source| BagError::Io {
             path: meta_path,
             what: "cannot write",
             source,
-        })?;
-        Ok(info)
+        })
+}
+
+/// What [`repair`] did to one bag.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RepairReport {
+    /// The MCAP file.
+    pub file: PathBuf,
+    /// Whether the file was complete (summary and end magic): it was left as it was.
+    pub was_complete: bool,
+    /// Messages in the file afterwards.
+    pub messages: u64,
+    /// Bytes at the end of the original file that held no complete record (dropped).
+    pub dropped_bytes: u64,
+}
+
+/// Makes the bag directory `dir` readable after its writer was killed: the MCAP file
+/// (`relative_file_paths` of `metadata.yaml`, or the one `*.mcap` file in `dir`) is rewritten
+/// from its complete records, with a summary section, when it has no valid end; then
+/// `metadata.yaml` is rebuilt from the messages in it. A complete file is not rewritten. The
+/// rewrite goes to a temporary file renamed over the original.
+pub fn repair(dir: &Path) -> Result<RepairReport, BagError> {
+    let file = match BagInfo::read(dir) {
+        Ok(info) if info.relative_file_paths.len() == 1 => {
+            let name = Path::new(&info.relative_file_paths[0])
+                .file_name()
+                .map(PathBuf::from)
+                .unwrap_or_default();
+            dir.join(name)
+        }
+        _ => {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+                .map_err(|source| BagError::Io {
+                    path: dir.to_path_buf(),
+                    what: "cannot list",
+                    source,
+                })?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+                .collect();
+            found.sort();
+            match found.len() {
+                1 => found.remove(0),
+                n => {
+                    return Err(BagError::Metadata {
+                        path: dir.join("metadata.yaml"),
+                        message: format!(
+                            "unreadable, and {n} .mcap files in the directory (one expected)"
+                        ),
+                    })
+                }
+            }
+        }
+    };
+    let mcap_err = |e: mcap::McapError| BagError::Mcap {
+        path: file.clone(),
+        message: e.to_string(),
+    };
+    let bytes = std::fs::read(&file).map_err(|source| BagError::Io {
+        path: file.clone(),
+        what: "cannot read",
+        source,
+    })?;
+    let file_name = file
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let was_complete = matches!(mcap::Summary::read(&bytes), Ok(Some(_)));
+    let mut topics: Vec<(u16, TopicWithMessageCount)> = Vec::new();
+    let mut schemas: HashMap<u16, String> = HashMap::new();
+    let mut range: Option<(u64, u64)> = None;
+    let mut used = 0u64;
+    {
+        let tmp = dir.join(format!(".{file_name}.repair"));
+        let mut out = if was_complete {
+            None
+        } else {
+            Some(mcap_writer(&tmp)?)
+        };
+        let records = mcap::read::ChunkFlattener::new_with_options(
+            &bytes,
+            mcap::read::Options::IgnoreEndMagic.into(),
+        )
+        .map_err(mcap_err)?;
+        for r in records {
+            let Ok(r) = r else { break };
+            match r {
+                mcap::records::Record::Schema { header, data } => {
+                    if let Some(w) = out.as_mut() {
+                        w.add_schema_with_id(header.id, &header.name, &header.encoding, &data)
+                            .map_err(mcap_err)?;
+                    }
+                    schemas.insert(header.id, header.name);
+                }
+                mcap::records::Record::Channel(c) => {
+                    if let Some(w) = out.as_mut() {
+                        w.add_channel_with_id(
+                            c.id,
+                            c.schema_id,
+                            &c.topic,
+                            &c.message_encoding,
+                            &c.metadata,
+                        )
+                        .map_err(mcap_err)?;
+                    }
+                    if !topics.iter().any(|(id, _)| *id == c.id) {
+                        topics.push((
+                            c.id,
+                            TopicWithMessageCount {
+                                topic_metadata: TopicMetadata {
+                                    name: c.topic.clone(),
+                                    type_name: schemas.get(&c.schema_id).cloned().unwrap_or_default(),
+                                    serialization_format: c.message_encoding.clone(),
+                                    offered_qos_profiles: c
+                                        .metadata
+                                        .get("offered_qos_profiles")
+                                        .cloned()
+                                        .unwrap_or_default(),
+                                    type_description_hash: String::new(),
+                                },
+                                message_count: 0,
+                            },
+                        ));
+                    }
+                }
+                mcap::records::Record::Message { header, data } => {
+                    let Some((_, t)) = topics.iter_mut().find(|(id, _)| *id == header.channel_id)
+                    else {
+                        break;
+                    };
+                    if let Some(w) = out.as_mut() {
+                        w.write_to_known_channel(&header, &data).map_err(mcap_err)?;
+                    }
+                    t.message_count += 1;
+                    used += 1;
+                    let lt = header.log_time;
+                    range = Some(range.map_or((lt, lt), |(a, b)| (a.min(lt), b.max(lt))));
+                }
+                _ => {}
+            }
+        }
+        let info = bag_info(
+            &file_name,
+            topics.into_iter().map(|(_, t)| t).collect(),
+            range,
+        );
+        let mut dropped_bytes = 0;
+        if let Some(mut w) = out.take() {
+            let inner = serde_yaml_ng::to_string(&info).map_err(|e| BagError::Metadata {
+                path: dir.join("metadata.yaml"),
+                message: e.to_string(),
+            })?;
+            let mut m = BTreeMap::new();
+            m.insert("serialized_metadata".to_string(), inner);
+            w.write_metadata(&mcap::records::Metadata {
+                name: "rosbag2".into(),
+                metadata: m,
+            })
+            .map_err(mcap_err)?;
+            w.finish().map_err(mcap_err)?;
+            w.into_inner().flush().map_err(|source| BagError::Io {
+                path: tmp.clone(),
+                what: "cannot write",
+                source,
+            })?;
+            let kept = valid_prefix_len(&bytes);
+            dropped_bytes = bytes.len().saturating_sub(kept) as u64;
+            std::fs::rename(&tmp, &file).map_err(|source| BagError::Io {
+                path: file.clone(),
+                what: "cannot replace with the repaired file",
+                source,
+            })?;
+        }
+        write_metadata_file(dir, &info)?;
+        Ok(RepairReport {
+            file: file.clone(),
+            was_complete,
+            messages: used,
+            dropped_bytes,
+        })
     }
+}
+
+/// Length of the part of an MCAP file made of complete records (magic, then records whose
+/// length fits in the file).
+fn valid_prefix_len(bytes: &[u8]) -> usize {
+    const MAGIC_LEN: usize = 8;
+    let mut at = MAGIC_LEN.min(bytes.len());
+    while at + 9 <= bytes.len() {
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&bytes[at + 1..at + 9]);
+        let Some(end) = usize::try_from(u64::from_le_bytes(len))
+            .ok()
+            .and_then(|l| (at + 9).checked_add(l))
+        else {
+            break;
+        };
+        if end > bytes.len() {
+            break;
+        }
+        at = end;
+    }
+    at
 }
 
 impl Drop for BagWriter {

@@ -103,10 +103,11 @@ impl Config {
         let mut provenance = Provenance::default();
         for file in files {
             let origin = file.display().to_string();
-            let text = std::fs::read_to_string(file).map_err(|source| ConfigError::Read {
+            let bytes = std::fs::read(file).map_err(|source| ConfigError::Read {
                 file: origin.clone(),
                 source,
             })?;
+            let text = utf8_text(bytes, &origin)?;
             merge_text(&text, &origin, node_name, &mut merged, &mut provenance)?;
         }
         for (key, value) in overrides {
@@ -178,6 +179,14 @@ impl Config {
         let mut violations = validate::check(&ring_pack, &raw.solver, &raw.output, provenance);
         let mut field_errors = Vec::new();
         engine_cycle.check("", &mut field_errors);
+        // A key the configuration layer already reported (`engine.bore_m`, whose range there
+        // is the ring pack's) is not reported again with the engine block's own range.
+        // Nor is the pin offset measured against a bore that is itself out of range.
+        let bore_failed = violations.iter().any(|v| v.key == "engine.bore_m");
+        field_errors.retain(|e| {
+            !violations.iter().any(|v| v.key == e.path)
+                && !(bore_failed && e.path == "engine.pin_offset_m")
+        });
         violations.extend(field_errors.into_iter().map(|e| {
             let (rule, value) = match e.message.rsplit_once(", got ") {
                 Some((rule, value)) => (rule.to_string(), value.to_string()),
@@ -202,6 +211,30 @@ impl Config {
             parameters,
         })
     }
+}
+
+/// A file's bytes as text, or [`ConfigError::NotUtf8`] with the line, column and byte offset
+/// of the first byte that is not UTF-8.
+fn utf8_text(bytes: Vec<u8>, origin: &str) -> Result<String, ConfigError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let before = &bytes[..at];
+        let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+        let line_start = before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        // Characters, not bytes, before the bad byte on its line (`before` is valid UTF-8).
+        let column = 1 + String::from_utf8_lossy(&before[line_start..]).chars().count();
+        ConfigError::NotUtf8 {
+            file: origin.to_string(),
+            line,
+            column,
+            byte: at,
+            value: bytes[at],
+        }
+    })
 }
 
 /// Parses one file's text and merges its node's parameters into `merged`.

@@ -332,7 +332,16 @@ impl Recorder {
         for (relative, t) in topics {
             ids.insert(relative, bag.add_topic(t)?);
         }
+        // The schemas and channels on disk and in metadata.yaml before the first message.
+        bag.flush()?;
         Ok(Self { bag, ids })
+    }
+
+    /// Writes the open chunk out and updates `metadata.yaml` if
+    /// [`crate::io::bag::FLUSH_INTERVAL`] has passed (every write does this too; call it
+    /// when no message may come for a while).
+    pub fn flush_if_due(&mut self) -> Result<(), RecordError> {
+        Ok(self.bag.flush_if_due()?)
     }
 
     /// The bag directory.

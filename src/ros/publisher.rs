@@ -16,11 +16,20 @@
 //! - `lockstep`: sample `k + 1` only after the node's `ringpack/ring_states` with the stamp of
 //!   sample `k` arrived (or a timeout passed, which is counted), so a co-simulation is
 //!   deterministic and never overruns the node.
+//!
+//! # Delivery
+//! Every pace listens to the node's `ringpack/ring_states` and `/diagnostics` (on threads of
+//! their own, so that nothing is missed while it publishes): a sample is confirmed by its ring
+//! states or by the node's rejection of it. `realtime` and `fast` wait at the end until every
+//! sample is confirmed, or until no confirmation came for one `lockstep_timeout`; the samples
+//! never confirmed are reported ([`PublishSummary::unconfirmed`]). The run stops with
+//! [`PublisherError::NodeGone`] when no node has subscribed to an input for
+//! [`NODE_GONE_AFTER`].
 
+use std::collections::HashSet;
 use std::time::{Duration, Instant};
 
 use crate::ros::context::{new_tool_node, publisher_matched, subscription_matched};
-use futures::StreamExt;
 use ros2_client::{Context, Name};
 
 use crate::physics::engine::EngineCycle;
@@ -30,12 +39,19 @@ use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::ros::msgs::std_msgs::Header;
 use crate::ros::msgs::{CylinderPressure, PistonKinematics, RingStates, RosMessage};
 use crate::ros::node::core::nanos_to_s;
-use crate::ros::node::reliable_qos;
+use crate::ros::node::inbox::Drain;
+use crate::ros::node::{input_qos, reliable_qos};
 use crate::ros::topics;
 use crate::run::simulation::InputSample;
 
 /// Stamp of simulated time 0, s.
 pub const DEFAULT_EPOCH_S: i32 = 1000;
+
+/// How long the inputs may have no subscriber before the publisher gives up on the node. A
+/// node that exits is unmatched at once; one killed without a goodbye only when its DDS
+/// participant lease runs out (50 s with RustDDS), so this only adds a margin for discovery
+/// traffic.
+pub const NODE_GONE_AFTER: Duration = Duration::from_secs(3);
 
 /// How the publisher paces the samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -138,8 +154,11 @@ pub struct PublishSummary {
     pub lockstep_timeouts: u64,
     /// Publishes that failed.
     pub publish_failures: u64,
-    /// Lockstep: samples the node rejected (seen on `/diagnostics`).
+    /// Samples the node rejected (seen on `/diagnostics`).
     pub rejected_by_node: u64,
+    /// Samples sent whose ring states or rejection never came back (see the module's
+    /// "Delivery").
+    pub unconfirmed: u64,
     /// Wall time, s.
     pub wall_time_s: f64,
 }
@@ -157,6 +176,28 @@ pub enum PublisherError {
     /// without a subscriber, or in lockstep the node's ring states without a publisher).
     #[error("{0} within the discovery timeout")]
     NotMatched(String),
+    /// The node went away during the run: what was sent and confirmed until then.
+    #[error(
+        "the node is gone: no subscriber on {topic} for {:.1} s; stopped after {} of {} \
+         samples ({} confirmed by the node)",
+        NODE_GONE_AFTER.as_secs_f64(), .summary.samples_sent, .total, .confirmed
+    )]
+    NodeGone {
+        /// The input topic that lost its subscriber.
+        topic: String,
+        /// The run so far.
+        summary: PublishSummary,
+        /// Samples of the run.
+        total: u64,
+        /// Samples confirmed (ring states or a rejection).
+        confirmed: u64,
+    },
+}
+
+/// A sample's confirmation from the node.
+enum Confirmation {
+    Output(Time),
+    Rejected(Time),
 }
 
 fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> PublisherError + '_ {
@@ -206,20 +247,19 @@ pub async fn run(
     let k_pub = node
         .create_publisher::<PistonKinematics>(&k_topic, Some(qos.clone()))
         .map_err(dds("publisher"))?;
-    let rs_sub = if opts.pace == Pace::Lockstep {
+    // The node's ring states confirm samples; its /diagnostics too: a sample the node
+    // rejected has no outputs, and its rejection releases the next sample (lockstep) at once
+    // instead of after the timeout. Both with the node's deep input history, drained on
+    // threads of their own.
+    let deep = input_qos(opts.history_depth);
+    let rs_sub = {
         let t = node
             .create_topic(&name(topics::RING_STATES)?, RingStates::type_name(), &qos)
             .map_err(dds("topic"))?;
-        Some(
-            node.create_subscription::<RingStates>(&t, Some(qos.clone()))
-                .map_err(dds("subscription"))?,
-        )
-    } else {
-        None
+        node.create_subscription::<RingStates>(&t, Some(deep.clone()))
+            .map_err(dds("subscription"))?
     };
-    // Lockstep also listens to /diagnostics: a sample the node rejected has no outputs, and
-    // its rejection releases the next sample at once instead of after the timeout.
-    let diag_sub = if opts.pace == Pace::Lockstep {
+    let diag_sub = {
         let t = node
             .create_topic(
                 &name(topics::DIAGNOSTICS)?,
@@ -227,12 +267,8 @@ pub async fn run(
                 &qos,
             )
             .map_err(dds("topic"))?;
-        Some(
-            node.create_subscription::<DiagnosticArray>(&t, Some(qos.clone()))
-                .map_err(dds("subscription"))?,
-        )
-    } else {
-        None
+        node.create_subscription::<DiagnosticArray>(&t, Some(deep))
+            .map_err(dds("subscription"))?
     };
     let spin = tokio::spawn(node.spinner().map_err(dds("spinner"))?.spin());
 
@@ -249,11 +285,11 @@ pub async fn run(
         tokio::time::timeout_at(deadline, subscription_matched(&k_pub, &node))
             .await
             .map_err(|_| not_matched("no subscriber on", topics::PISTON_KINEMATICS))?;
-        if let Some(s) = &rs_sub {
-            tokio::time::timeout_at(deadline, publisher_matched(s, &node))
-                .await
-                .map_err(|_| not_matched("no publisher on", topics::RING_STATES))?;
-        }
+        // Every pace counts the node's confirmations, so the ring states must be matched
+        // before the first sample.
+        tokio::time::timeout_at(deadline, publisher_matched(&rs_sub, &node))
+            .await
+            .map_err(|_| not_matched("no publisher on", topics::RING_STATES))?;
         Ok(())
     }
     .await;
@@ -265,9 +301,41 @@ pub async fn run(
     tokio::time::sleep(Duration::from_millis(200)).await;
 
     let mut summary = PublishSummary::default();
-    let mut rs_stream = rs_sub.as_ref().map(|s| Box::pin(s.async_stream()));
-    let mut diag_stream = diag_sub.as_ref().map(|s| Box::pin(s.async_stream()));
+    let mut ring_states = Drain::spawn(rs_sub, "publisher-ring-states").map_err(dds("thread"))?;
+    let mut diagnostics = Drain::spawn(diag_sub, "publisher-diagnostics").map_err(dds("thread"))?;
     let n = sample_count(opts.resolution_deg, opts.cycles);
+    // Stamps sent and not yet confirmed.
+    let mut open: HashSet<Time> = HashSet::new();
+    let mut confirmed = 0u64;
+    let mut watch = NodeWatch::default();
+    let gone = |summary: &PublishSummary, confirmed: u64, topic: &str| PublisherError::NodeGone {
+        topic: resolver.resolve_topic(topic),
+        summary: summary.clone(),
+        total: n,
+        confirmed,
+    };
+    // Takes one confirmation off `open`: whether it was one of ours.
+    let settle = |c: Confirmation,
+                  open: &mut HashSet<Time>,
+                  summary: &mut PublishSummary,
+                  confirmed: &mut u64| {
+        let (stamp, rejected) = match c {
+            Confirmation::Output(t) => (t, false),
+            Confirmation::Rejected(t) => (t, true),
+        };
+        if !open.remove(&stamp) {
+            return None;
+        }
+        *confirmed += 1;
+        if rejected {
+            summary.rejected_by_node += 1;
+            eprintln!(
+                "engine-cycle-publisher: the node rejected the sample at stamp {}.{:09}",
+                stamp.sec, stamp.nanosec
+            );
+        }
+        Some(stamp)
+    };
     let wall0 = Instant::now();
     for k in 0..n {
         let (p, kin) = messages(cycle, opts.resolution_deg, opts.epoch_s, k);
@@ -277,6 +345,10 @@ pub async fn run(
                 + Duration::from_nanos(sample_nanos(cycle, opts.resolution_deg, k).max(0) as u64);
             tokio::time::sleep_until(due.into()).await;
         }
+        if let Some(topic) = watch.check(&p_pub, &k_pub, &node) {
+            spin.abort();
+                        return Err(gone(&summary, confirmed, topic));
+        }
         if p_pub.async_publish(p).await.is_err() {
             summary.publish_failures += 1;
         }
@@ -284,57 +356,174 @@ pub async fn run(
             summary.publish_failures += 1;
         }
         summary.samples_sent += 1;
-        if let (Some(stream), Some(diags)) = (rs_stream.as_mut(), diag_stream.as_mut()) {
-            let wait = async {
-                loop {
-                    tokio::select! {
-                        m = stream.next() => match m {
-                            Some(Ok((rs, _))) if rs.header.stamp == stamp => return Ok(()),
-                            Some(_) => {}
-                            None => return Err(false),
-                        },
-                        d = diags.next() => match d {
-                            Some(Ok((d, _))) if d.header.stamp == stamp
-                                && d.status.iter().any(|s| s.values.iter().any(|kv| {
-                                    kv.key == "rejected" && kv.value == "true"
-                                })) => return Err(true),
-                            Some(_) => {}
-                            None => return Err(false),
-                        },
-                    }
-                }
-            };
-            match tokio::time::timeout(opts.lockstep_timeout, wait).await {
-                Ok(Ok(())) => {}
-                Ok(Err(true)) => {
-                    summary.rejected_by_node += 1;
-                    eprintln!(
-                        "engine-cycle-publisher: the node rejected the sample at stamp {}.{:09}",
-                        stamp.sec, stamp.nanosec
-                    );
-                }
-                _ => {
+        open.insert(stamp);
+        // Confirmations that are already there.
+        while let Some(c) = try_confirmation(&mut ring_states, &mut diagnostics) {
+            settle(c, &mut open, &mut summary, &mut confirmed);
+        }
+        if opts.pace != Pace::Lockstep {
+            continue;
+        }
+        let wait_until = tokio::time::Instant::now() + opts.lockstep_timeout;
+        let mut tick = tokio::time::interval(Duration::from_millis(250));
+        while open.contains(&stamp) {
+            tokio::select! {
+                _ = tokio::time::sleep_until(wait_until) => {
                     summary.lockstep_timeouts += 1;
+                    open.remove(&stamp);
                     eprintln!(
                         "engine-cycle-publisher: no ring_states for stamp {}.{:09} within {:?}",
                         stamp.sec, stamp.nanosec, opts.lockstep_timeout
                     );
                 }
+                c = confirmation(&mut ring_states, &mut diagnostics) => {
+                    if let Some(c) = c {
+                        settle(c, &mut open, &mut summary, &mut confirmed);
+                    }
+                }
+                _ = tick.tick() => {
+                    if let Some(topic) = watch.check(&p_pub, &k_pub, &node) {
+                        spin.abort();
+                        return Err(gone(&summary, confirmed, topic));
+                    }
+                }
             }
         }
     }
-    // Let reliable delivery finish before the writers go away.
-    if opts.pace != Pace::Lockstep {
-        tokio::time::sleep(Duration::from_millis(500)).await;
+    // Realtime and fast: wait for the confirmations of what is still open, as long as they
+    // keep coming.
+    let mut idle_until = tokio::time::Instant::now() + opts.lockstep_timeout;
+    let mut tick = tokio::time::interval(Duration::from_millis(250));
+    while !open.is_empty() {
+        tokio::select! {
+            _ = tokio::time::sleep_until(idle_until) => break,
+            c = confirmation(&mut ring_states, &mut diagnostics) => {
+                if let Some(c) = c {
+                    if settle(c, &mut open, &mut summary, &mut confirmed).is_some() {
+                        idle_until = tokio::time::Instant::now() + opts.lockstep_timeout;
+                    }
+                }
+            }
+            _ = tick.tick() => {
+                if let Some(topic) = watch.check(&p_pub, &k_pub, &node) {
+                    summary.unconfirmed = open.len() as u64;
+                    spin.abort();
+                        return Err(gone(&summary, confirmed, topic));
+                }
+            }
+        }
+    }
+    summary.unconfirmed = open.len() as u64;
+    if summary.unconfirmed > 0 {
+        eprintln!(
+            "engine-cycle-publisher: {} of {} samples were never confirmed by the node (no \
+             ring_states and no rejection within {:?} of the last confirmation)",
+            summary.unconfirmed, summary.samples_sent, opts.lockstep_timeout
+        );
     }
     summary.wall_time_s = started.elapsed().as_secs_f64();
-    drop(rs_stream);
-    drop(diag_stream);
-    drop(diag_sub);
-    drop(rs_sub);
+    drop(ring_states);
+    drop(diagnostics);
     drop(p_pub);
     drop(k_pub);
     drop(node);
     spin.abort();
     Ok(summary)
+}
+
+/// A confirmation in a ring states message or a rejection diagnostic; `None` for anything
+/// else (other stamps are filtered by the caller).
+fn as_confirmation(
+    rs: Option<Result<RingStates, String>>,
+    d: Option<Result<DiagnosticArray, String>>,
+) -> Option<Confirmation> {
+    if let Some(Ok(rs)) = rs {
+        return Some(Confirmation::Output(rs.header.stamp));
+    }
+    if let Some(Ok(d)) = d {
+        let rejected = d.status.iter().any(|s| {
+            s.values
+                .iter()
+                .any(|kv| kv.key == "rejected" && kv.value == "true")
+        });
+        if rejected {
+            return Some(Confirmation::Rejected(d.header.stamp));
+        }
+    }
+    None
+}
+
+/// The next message of either drain, as a confirmation if it is one. Pending forever once
+/// both drains have ended.
+async fn confirmation(
+    rs: &mut Drain<RingStates>,
+    d: &mut Drain<DiagnosticArray>,
+) -> Option<Confirmation> {
+    tokio::select! {
+        Some(m) = rs.recv() => as_confirmation(Some(m), None),
+        Some(m) = d.recv() => as_confirmation(None, Some(m)),
+        else => std::future::pending().await,
+    }
+}
+
+/// A confirmation that is already queued, without waiting.
+fn try_confirmation(
+    rs: &mut Drain<RingStates>,
+    d: &mut Drain<DiagnosticArray>,
+) -> Option<Confirmation> {
+    use futures::FutureExt;
+    loop {
+        match confirmation(rs, d).now_or_never() {
+            Some(Some(c)) => return Some(c),
+            // A message that confirms nothing: look at the next one.
+            Some(None) => continue,
+            None => return None,
+        }
+    }
+}
+
+/// Whether the node is still there: the inputs' subscriber counts, at most every 250 ms.
+#[derive(Default)]
+struct NodeWatch {
+    checked: Option<Instant>,
+    unmatched_since: Option<(Instant, &'static str)>,
+}
+
+impl NodeWatch {
+    /// The input topic without a subscriber for [`NODE_GONE_AFTER`], if any.
+    fn check(
+        &mut self,
+        p: &ros2_client::Publisher<CylinderPressure>,
+        k: &ros2_client::Publisher<PistonKinematics>,
+        node: &ros2_client::Node,
+    ) -> Option<&'static str> {
+        let now = Instant::now();
+        if self
+            .checked
+            .is_some_and(|t| now.duration_since(t) < Duration::from_millis(250))
+        {
+            return None;
+        }
+        self.checked = Some(now);
+        let missing = if p.get_subscription_count(node) == 0 {
+            Some(topics::CYLINDER_PRESSURE)
+        } else if k.get_subscription_count(node) == 0 {
+            Some(topics::PISTON_KINEMATICS)
+        } else {
+            None
+        };
+        match (missing, self.unmatched_since) {
+            (None, _) => {
+                self.unmatched_since = None;
+                None
+            }
+            (Some(t), None) => {
+                self.unmatched_since = Some((now, t));
+                None
+            }
+            (Some(_), Some((since, t))) => {
+                (now.duration_since(since) >= NODE_GONE_AFTER).then_some(t)
+            }
+        }
+    }
 }

@@ -39,6 +39,23 @@ pub enum ConfigError {
         #[source]
         source: std::io::Error,
     },
+    /// The file is not UTF-8 text (YAML 1.2 files are UTF-8).
+    #[error(
+        "{file}:{line}:{column}: not UTF-8 text: byte 0x{value:02x} at byte offset {byte} is not \
+         valid UTF-8 (save the file as UTF-8)"
+    )]
+    NotUtf8 {
+        /// The file.
+        file: String,
+        /// 1-based line of the first invalid byte.
+        line: usize,
+        /// 1-based column (in characters) of the first invalid byte.
+        column: usize,
+        /// 0-based offset of the first invalid byte in the file.
+        byte: usize,
+        /// The invalid byte.
+        value: u8,
+    },
     /// The text is not valid YAML (or has duplicate keys, or a bad merge key).
     #[error("{file}:{line}:{column}: YAML syntax error: {message}")]
     Syntax {

@@ -347,3 +347,49 @@ fn following_inner_reservoirs_need_an_initial_groove_oil() {
     let c = Config::from_yaml_str(&text, ORIGIN).unwrap();
     assert!(c.ring_pack.rings[0].inner_reservoirs_follow_groove_oil);
 }
+
+#[test]
+fn a_negative_bore_is_one_message_with_one_range() {
+    let e = err(&edited("bore_m: 0.140", "bore_m: -0.140"));
+    assert_eq!(e.matches("engine.bore_m").count(), 1, "{e}");
+    assert!(e.contains("must be in (0.02, 1] m"), "{e}");
+    // The pin offset is not measured against the bad bore.
+    assert!(!e.contains("pin_offset_m"), "{e}");
+    assert!(e.starts_with("1 configuration value(s)"), "{e}");
+}
+
+#[test]
+fn a_tiny_input_interval_is_refused_naming_the_key() {
+    let e = err(&edited(
+        "input_interval_deg: 0.25",
+        "input_interval_deg: 1.0e-12",
+    ));
+    assert!(
+        e.contains("output.input_interval_deg = 1e-12 is out of range: must be in [0.001, 10] deg"),
+        "{e}"
+    );
+    // The smallest allowed one loads.
+    let text = edited("input_interval_deg: 0.25", "input_interval_deg: 1.0e-3");
+    Config::from_yaml_str(&text, ORIGIN).unwrap();
+}
+
+#[test]
+fn a_file_that_is_not_utf8_names_line_column_and_byte() {
+    let dir = std::env::temp_dir().join(format!("ringpack_cfg_utf8_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("latin1.yaml");
+    // "é" in Latin-1 (0xe9) on line 2, after "  # caf" (7 characters).
+    let mut bytes = b"ringpack:\n  # caf".to_vec();
+    bytes.push(0xe9);
+    bytes.extend_from_slice(b"\n  ros__parameters: {}\n");
+    std::fs::write(&file, &bytes).unwrap();
+    let e = Config::load_layered(&[file.clone()], &[], "ringpack")
+        .unwrap_err()
+        .to_string();
+    let want = format!(
+        "{}:2:8: not UTF-8 text: byte 0xe9 at byte offset 17",
+        file.display()
+    );
+    assert!(e.starts_with(&want), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

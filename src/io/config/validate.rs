@@ -16,6 +16,11 @@ pub const MAX_ANGLE_RAD: f64 = 0.3;
 pub const MAX_BORE_EXPANSION_M: f64 = 1e-3;
 /// Largest ring/groove axial clearance `groove_height_m - height_m`, m.
 pub const MAX_AXIAL_CLEARANCE_M: f64 = 2e-3;
+/// Smallest `output.input_interval_deg`, deg: 720 000 samples a cycle, finer than any engine
+/// trace, and at 10 000 rpm still 16.7 ns between samples, so that the publisher's
+/// whole-nanosecond stamps keep every sample distinct (a finer interval would make sample
+/// steps of a few nanoseconds or less, and counts of samples that no run finishes).
+pub const MIN_INPUT_INTERVAL_DEG: f64 = 1e-3;
 /// Tolerance on "output interval is a multiple of the input interval" (relative to the ratio).
 pub const MULTIPLE_TOLERANCE: f64 = 1e-9;
 
@@ -589,10 +594,11 @@ impl Checker<'_> {
     }
 
     fn output(&mut self, o: &OutputParams) {
+        // At least MIN_INPUT_INTERVAL_DEG: see there.
         self.range(
             "output.input_interval_deg",
             o.input_interval_deg,
-            Open(0.0),
+            Closed(MIN_INPUT_INTERVAL_DEG),
             Closed(10.0),
             "deg",
         );

@@ -53,11 +53,40 @@ pub fn nanos_to_s(nanos: i64) -> f64 {
     nanos as f64 * 1e-9
 }
 
+/// Largest |crank angle| the node accepts, rad. At this magnitude consecutive `f64` values are
+/// 1.2e-7 rad apart, five orders below the default `node.crank_angle_tolerance_rad`, so that
+/// unwrapping by 4 pi and the consistency check stay exact; beyond about 1e16 rad they are
+/// 2 rad apart and an angle can no longer be told from its neighbours. 1e9 rad are 8e7
+/// cycles (5.8 days of engine time at 2000 rad/s): no run gets there.
+pub const MAX_CRANK_ANGLE_RAD: f64 = 1e9;
+
+/// `angle` shifted by the whole number of 4 pi turns that brings it nearest to `expected`
+/// (both within [`MAX_CRANK_ANGLE_RAD`] in magnitude, as the node's checks guarantee).
+pub fn unwrap_crank_angle(expected: f64, angle: f64) -> f64 {
+    let turns = ((expected - angle) / (4.0 * PI)).round();
+    angle + 4.0 * PI * turns
+}
+
+/// The rejection of a crank angle beyond [`MAX_CRANK_ANGLE_RAD`] in magnitude.
+fn check_crank_angle(angle: f64) -> Option<(Reason, String)> {
+    (angle.abs() > MAX_CRANK_ANGLE_RAD).then(|| {
+        (
+            Reason::BadCrankAngle,
+            format!(
+                "crank_angle {angle:e} rad is beyond +-{MAX_CRANK_ANGLE_RAD:e} rad (send it \
+                 wrapped, modulo 4 pi; the node unwraps it)"
+            ),
+        )
+    })
+}
+
 /// Why an input was rejected or flagged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Reason {
     /// A value is NaN or infinite.
     NotFinite,
+    /// A crank angle beyond [`MAX_CRANK_ANGLE_RAD`] in magnitude.
+    BadCrankAngle,
     /// Stamp with `nanosec >= 10^9`.
     BadStamp,
     /// Pressure <= 0 or absurdly high.
@@ -90,6 +119,11 @@ pub enum Reason {
     RecordFailure,
     /// A groove's oil left 0 .. 100 % of its groove-back volume (WARN), or came back (OK).
     GrooveOilRange,
+    /// An input message that could not be decoded (wrong type or layout behind the topic).
+    Undecodable,
+    /// Input samples a writer sent that never reached the node (a gap in its sequence
+    /// numbers).
+    SamplesLost,
 }
 
 impl Reason {
@@ -97,6 +131,7 @@ impl Reason {
     pub fn code(self) -> &'static str {
         match self {
             Self::NotFinite => "not_finite",
+            Self::BadCrankAngle => "bad_crank_angle",
             Self::BadStamp => "bad_stamp",
             Self::BadPressure => "bad_pressure",
             Self::BadSpeed => "bad_engine_speed",
@@ -113,6 +148,8 @@ impl Reason {
             Self::ParameterChange => "parameter_change",
             Self::RecordFailure => "record_failed",
             Self::GrooveOilRange => "groove_oil_range",
+            Self::Undecodable => "undecodable",
+            Self::SamplesLost => "samples_lost",
         }
     }
 }
@@ -160,6 +197,11 @@ pub struct Counters {
     pub warnings: u64,
     /// Internal model steps.
     pub model_steps: u64,
+    /// Input messages that could not be decoded.
+    pub undecodable: u64,
+    /// Input samples lost before they reached the node (gaps in the writers' sequence
+    /// numbers).
+    pub lost: u64,
 }
 
 /// How far inside 0 .. 100 % of the groove-back volume a groove's oil has to come back before
@@ -220,6 +262,10 @@ pub struct NodeCore {
     gap_reject: Option<i64>,
     /// Per ring, where its groove oil was at the last processed sample.
     groove_oil: Vec<GrooveOil>,
+    /// Simulated time the model integrated over the whole run, s: the sum of the intervals
+    /// between consecutive processed samples (a restart adds none), the time the run's blowby
+    /// total (`sim.totals`) was integrated over.
+    pub simulated_s: f64,
 }
 
 fn tolerance_nanos(s: &NodeSettings) -> i64 {
@@ -243,6 +289,7 @@ impl NodeCore {
             restart_next: false,
             gap_reject: None,
             groove_oil,
+            simulated_s: 0.0,
         }
     }
 
@@ -276,6 +323,66 @@ impl NodeCore {
         })
     }
 
+    /// The stamp of the last processed sample (zero before the first).
+    fn last_stamp(&self) -> Time {
+        self.last
+            .and_then(|l| Time::from_nanos(l.nanos))
+            .unwrap_or_default()
+    }
+
+    /// A message of `source` (`"cylinder_pressure"` or `"piston_kinematics"`) that could not
+    /// be decoded, with the decoder's `error`: counted, and one ERROR diagnostic stamped with
+    /// the last processed sample's stamp (the message's own is unknown).
+    pub fn on_undecodable(&mut self, source: &'static str, error: &str) -> Vec<Event> {
+        self.counters.undecodable += 1;
+        let stamp = self.last_stamp();
+        vec![Event::Diagnostic(Diagnostic {
+            level: DiagnosticStatus::ERROR,
+            reason: Reason::Undecodable,
+            stamp,
+            source,
+            message: format!(
+                "{}: a {source} message could not be decoded as {source} ({error}); {} so far \
+                 (after the sample at stamp {}.{:09}, dropped)",
+                Reason::Undecodable.code(),
+                self.counters.undecodable,
+                stamp.sec,
+                stamp.nanosec
+            ),
+            rejected: true,
+        })]
+    }
+
+    /// `lost` samples of `source` that a writer sent (sequence numbers after `after` up to
+    /// `resumed_at`, exclusive) never arrived: counted, and one ERROR diagnostic.
+    pub fn on_lost(
+        &mut self,
+        source: &'static str,
+        lost: u64,
+        after: i64,
+        resumed_at: i64,
+    ) -> Vec<Event> {
+        self.counters.lost += lost;
+        let stamp = self.last_stamp();
+        vec![Event::Diagnostic(Diagnostic {
+            level: DiagnosticStatus::ERROR,
+            reason: Reason::SamplesLost,
+            stamp,
+            source,
+            message: format!(
+                "{}: {lost} {source} message(s) lost before reaching the node (writer sequence \
+                 numbers {} to {}); {} lost so far (after the sample at stamp {}.{:09})",
+                Reason::SamplesLost.code(),
+                after + 1,
+                resumed_at - 1,
+                self.counters.lost,
+                stamp.sec,
+                stamp.nanosec
+            ),
+            rejected: true,
+        })]
+    }
+
     fn reject(&mut self, reason: Reason, stamp: Time, source: &'static str, d: String) -> Event {
         self.diag(DiagnosticStatus::ERROR, reason, stamp, source, d, true)
     }
@@ -296,6 +403,9 @@ impl NodeCore {
                     m.crank_angle, m.pressure
                 ),
             ));
+        }
+        if let Some(r) = check_crank_angle(m.crank_angle) {
+            return Some(r);
         }
         if !(m.pressure > 0.0 && m.pressure <= self.settings.max_pressure_pa) {
             return Some((
@@ -327,6 +437,9 @@ impl NodeCore {
         ];
         if let Some((name, v)) = vals.iter().find(|(_, v)| !v.is_finite()) {
             return Some((Reason::NotFinite, format!("{name} {v} is not finite")));
+        }
+        if let Some(r) = check_crank_angle(m.crank_angle) {
+            return Some(r);
         }
         let s = &self.settings;
         if !(m.engine_speed > 0.0 && m.engine_speed <= s.max_engine_speed_rad_per_s) {
@@ -589,8 +702,7 @@ impl NodeCore {
                     // Crank-angle consistency, modulo 4 pi.
                     let expected =
                         last.angle_rad + 0.5 * (last.speed_rad_per_s + k.engine_speed) * dt;
-                    let turns = ((expected - angle) / (4.0 * PI)).round();
-                    let unwrapped = angle + 4.0 * PI * turns;
+                    let unwrapped = unwrap_crank_angle(expected, angle);
                     if (unwrapped - expected).abs() > s.crank_angle_tolerance_rad {
                         events.push(self.diag(
                             DiagnosticStatus::WARN,
@@ -634,6 +746,9 @@ impl NodeCore {
         match result {
             Ok(adv) => {
                 self.restart_next = false;
+                if let (false, Some(prev)) = (restart, self.last) {
+                    self.simulated_s += nanos_to_s(n - prev.nanos);
+                }
                 self.last = Some(Last {
                     nanos: n,
                     angle_rad: angle,
@@ -779,6 +894,27 @@ fn take_nearest<T>(map: &mut BTreeMap<i64, T>, n: i64, tol: i64) -> Option<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn crank_angles_unwrap_exactly_and_absurd_ones_are_refused() {
+        let four_pi = 4.0 * PI;
+        for turns in [-3.0, 0.0, 1.0, 1e6] {
+            let a = 1.25 + turns * four_pi;
+            assert!((unwrap_crank_angle(a + 0.01, 1.25) - a).abs() < 1e-6 * a.abs().max(1.0));
+        }
+        assert!(check_crank_angle(MAX_CRANK_ANGLE_RAD).is_none());
+        assert!(check_crank_angle(-MAX_CRANK_ANGLE_RAD).is_none());
+        for bad in [1.000001e9, -2e9, 1e16, 1e17, 1e300, -1e300, f64::MAX] {
+            let (reason, text) = check_crank_angle(bad).expect("refused");
+            assert_eq!(reason, Reason::BadCrankAngle);
+            assert!(text.contains("crank_angle") && text.contains("1e9"), "{text}");
+        }
+        // At the limit an unwrap by 4 pi still resolves the tolerance: the angle comes back to
+        // within 1e-6 rad of where it should be.
+        let big = MAX_CRANK_ANGLE_RAD - 1.0;
+        let wrapped = big.rem_euclid(four_pi);
+        assert!((unwrap_crank_angle(big, wrapped) - big).abs() < 1e-6);
+    }
 
     #[test]
     fn groove_oil_is_out_at_once_and_back_only_inside_the_margin() {

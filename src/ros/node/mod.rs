@@ -18,6 +18,7 @@
 //! effect at the next sample. Every other change is refused with a reason.
 
 pub mod core;
+pub mod inbox;
 pub mod outputs;
 pub mod settings;
 
@@ -26,7 +27,6 @@ use std::future::Future;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use futures::StreamExt;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher};
@@ -45,6 +45,7 @@ use crate::ros::msgs::{
 use crate::ros::topics;
 
 use self::core::{Diagnostic, Event, NodeCore, Reason};
+use self::inbox::{GapTracker, Inbound, Inbox, Input, INPUT_CACHE_DEPTH};
 use self::settings::NodeSettings;
 
 /// The node's default name (and the YAML block its parameters are read from).
@@ -62,6 +63,13 @@ pub fn reliable_qos(depth: i64) -> QosProfile {
         .history(History::KeepLast {
             depth: depth.clamp(1, 1 << 20) as usize,
         })
+}
+
+/// The QoS of the node's input readers: [`reliable_qos`] with a history of at least
+/// [`INPUT_CACHE_DEPTH`] (the reader's history is not part of QoS matching, so every writer
+/// that matches [`reliable_qos`] matches it).
+pub fn input_qos(depth: i64) -> QosProfile {
+    reliable_qos(depth.max(INPUT_CACHE_DEPTH as i64))
 }
 
 /// Errors that stop the node before or while it runs.
@@ -133,10 +141,16 @@ pub struct RunSummary {
     pub wall_time_s: f64,
     /// Gas into the crankcase since the start, kg.
     pub blowby_total_kg: f64,
-    /// Simulated time covered (sum of the processed intervals), s.
+    /// Simulated time the model integrated over the whole run (the sum of the intervals
+    /// between consecutive processed samples; restarts add none), s.
     pub simulated_s: f64,
-    /// Mean blowby over the simulated time, L/min at 0 degC, 1 atm.
+    /// Mean blowby of the whole run: `blowby_total_kg` over `simulated_s`, L/min at 0 degC,
+    /// 1 atm.
     pub blowby_mean_l_per_min: f64,
+    /// The most input messages that waited in the node's queue at once.
+    pub queue_peak: u64,
+    /// Input messages still queued, unprocessed, when the node was stopped.
+    pub unprocessed_at_stop: u64,
     /// Publishes that failed.
     pub publish_failures: u64,
     /// The recording (`node.record_path`), if one was made: its directory and the messages
@@ -159,6 +173,12 @@ impl std::fmt::Display for RunSummary {
             f,
             "  samples         {} processed, {} rejected, {} warnings, {} restarts",
             c.processed, c.rejected, c.warnings, c.restarts
+        )?;
+        writeln!(
+            f,
+            "  input losses    {} lost before the node, {} undecodable, {} unprocessed at stop \
+             (queue peak {})",
+            c.lost, c.undecodable, self.unprocessed_at_stop, self.queue_peak
         )?;
         writeln!(f, "  model steps     {}", c.model_steps)?;
         writeln!(
@@ -245,6 +265,18 @@ impl Recording {
     fn write(&mut self, e: Encoded) {
         let r = match self.recorder.as_mut() {
             Some(rec) => rec.write(e, now_ns()),
+            None => return,
+        };
+        if let Err(e) = r {
+            self.fail(e);
+        }
+    }
+
+    /// Writes the recording's open chunk out if it is due (see
+    /// [`crate::io::bag::FLUSH_INTERVAL`]), for when no message came for a while.
+    fn tick(&mut self) {
+        let r = match self.recorder.as_mut() {
+            Some(rec) => rec.flush_if_due(),
             None => return,
         };
         if let Err(e) = r {
@@ -442,6 +474,19 @@ impl Outputs {
     }
 }
 
+/// The diagnostic of a gap in `origin`'s writer's sequence numbers before this sample, if any.
+fn lost_before(
+    core: &mut NodeCore,
+    gaps: &mut GapTracker,
+    input: Input,
+    origin: inbox::Origin,
+) -> Vec<Event> {
+    match gaps.observe(input, origin) {
+        Some(g) => core.on_lost(input.source(), g.lost, g.after, g.resumed_at),
+        None => Vec::new(),
+    }
+}
+
 /// The parameter validator: reservoir heights accept any finite double in [0, 1 mm]; every
 /// other parameter accepts only its initial value (so that declaring it succeeds) and refuses
 /// changes.
@@ -518,6 +563,7 @@ pub async fn run(
     let fqn = node.fully_qualified_name();
 
     let qos = reliable_qos(settings.history_depth);
+    let in_qos = input_qos(settings.history_depth);
     let p_topic = node
         .create_topic(
             &topic_name(&resolver, topics::CYLINDER_PRESSURE)?,
@@ -533,10 +579,10 @@ pub async fn run(
         )
         .map_err(dds("piston_kinematics topic"))?;
     let p_sub = node
-        .create_subscription::<CylinderPressure>(&p_topic, Some(qos.clone()))
+        .create_subscription::<CylinderPressure>(&p_topic, Some(in_qos.clone()))
         .map_err(dds("cylinder_pressure subscription"))?;
     let k_sub = node
-        .create_subscription::<PistonKinematics>(&k_topic, Some(qos.clone()))
+        .create_subscription::<PistonKinematics>(&k_topic, Some(in_qos))
         .map_err(dds("piston_kinematics subscription"))?;
     let mut out = Outputs {
         ring_states: make_publisher(&mut node, &resolver, topics::RING_STATES, &qos)?,
@@ -556,28 +602,31 @@ pub async fn run(
     // The set action also ran for the declared (initial) values: drop those.
     while param_rx.try_recv().is_ok() {}
 
-    let mut p_stream = Box::pin(p_sub.async_stream());
-    let mut k_stream = Box::pin(k_sub.async_stream());
+    let mut inbox = Inbox::spawn(p_sub, k_sub).map_err(dds("input thread"))?;
+    let mut gaps = GapTracker::default();
     let mut heartbeat = tokio::time::interval(Duration::from_secs(1));
     let mut last_stamp = Time::default();
     tokio::pin!(shutdown);
     loop {
         let events = tokio::select! {
             _ = &mut shutdown => break,
-            m = p_stream.next() => match m {
-                Some(Ok((msg, _))) => {
+            m = inbox.recv() => match m {
+                Some(Inbound::Pressure(msg, origin)) => {
                     out.recording.input(topics::CYLINDER_PRESSURE, &msg);
-                    core.on_pressure(msg)
+                    let mut ev = lost_before(&mut core, &mut gaps, Input::Pressure, origin);
+                    ev.extend(core.on_pressure(msg));
+                    ev
                 }
-                Some(Err(e)) => { eprintln!("ringpack-node: cylinder_pressure receive: {e:?}"); Vec::new() }
-                None => break,
-            },
-            m = k_stream.next() => match m {
-                Some(Ok((msg, _))) => {
+                Some(Inbound::Kinematics(msg, origin)) => {
                     out.recording.input(topics::PISTON_KINEMATICS, &msg);
-                    core.on_kinematics(msg)
+                    let mut ev = lost_before(&mut core, &mut gaps, Input::Kinematics, origin);
+                    ev.extend(core.on_kinematics(msg));
+                    ev
                 }
-                Some(Err(e)) => { eprintln!("ringpack-node: piston_kinematics receive: {e:?}"); Vec::new() }
+                Some(Inbound::Undecodable(input, error)) => {
+                    gaps.undecodable(input);
+                    core.on_undecodable(input.source(), &error)
+                }
                 None => break,
             },
             Some((name, v)) = param_rx.recv() => {
@@ -601,7 +650,10 @@ pub async fn run(
                     reason: Reason::ParameterChange,
                     stamp: last_stamp,
                     source: "node",
-                    message: format!("running: {} samples processed, {} rejected, {} restarts", c.processed, c.rejected, c.restarts),
+                    message: format!(
+                        "running: {} samples processed, {} rejected, {} restarts, {} input messages lost, {} undecodable, {} queued",
+                        c.processed, c.rejected, c.restarts, c.lost, c.undecodable, inbox.queued()
+                    ),
                     rejected: false,
                 };
                 let mut st = status(&d, &fqn);
@@ -610,6 +662,7 @@ pub async fn run(
                 let mut f = out.failures;
                 send_recorded(&out.diagnostics, topics::DIAGNOSTICS, arr, &mut f, &mut out.recording).await;
                 out.failures = f;
+                out.recording.tick();
                 Vec::new()
             }
         };
@@ -621,13 +674,15 @@ pub async fn run(
         out.publish(events, &fqn).await;
         out.report_recording(last_stamp, &fqn).await;
     }
+    let queue_peak = inbox.peak();
+    let unprocessed_at_stop = inbox.close().len() as u64;
     let leftovers = core.finish();
     out.publish(leftovers, &fqn).await;
     out.report_recording(last_stamp, &fqn).await;
     let (recording, recording_error) = std::mem::take(&mut out.recording).finish();
 
     let totals = &core.sim.totals;
-    let simulated_s = core.sim.last_sample().map_or(0.0, |s| s.time_s).max(0.0);
+    let simulated_s = core.simulated_s;
     let gas_r = core.sim.pack.params.gas.gas_constant_j_per_kg_k;
     let summary = RunSummary {
         node: fqn,
@@ -641,14 +696,12 @@ pub async fn run(
             0.0
         },
         publish_failures: out.failures,
+        queue_peak,
+        unprocessed_at_stop,
         recording,
         recording_error,
     };
-    drop(p_stream);
-    drop(k_stream);
     drop(out);
-    drop(p_sub);
-    drop(k_sub);
     drop(node);
     spin.abort();
     Ok(summary)

@@ -1,0 +1,353 @@
+//! The node's input queue: both input subscriptions are emptied on a thread of their own into
+//! one unbounded, counted queue, so that no sample is lost in the DDS reader while the node
+//! computes; and the detection of the gaps the node cannot prevent.
+//!
+//! # Why a queue of our own
+//! RustDDS 0.15 acknowledges a reliable sample as soon as it is in the participant's topic
+//! cache, whether the application has taken it or not, so a slow reader never makes a
+//! reliable writer wait. The topic cache keeps at most `max(ResourceLimits.max_samples,
+//! KeepLast depth)` samples per topic (`max_samples` is 64 when the QoS has no resource limits,
+//! which is always the case through ros2-client 0.12, whose `QosProfile` has no resource
+//! limits; KEEP_ALL therefore keeps only 64) and evicts the oldest ones on insert, read or not.
+//! A reliable reader then skips the evicted sequence numbers without a sample-lost status.
+//! The drain thread takes every sample within microseconds of its arrival, whatever the model
+//! is doing, so the cache (depth [`INPUT_CACHE_DEPTH`]) only has to absorb the thread's
+//! scheduling delays.
+//!
+//! # Gaps
+//! Each DDS writer numbers its samples 1, 2, 3, ...; [`GapTracker`] follows the last sequence
+//! number per (topic, writer) and reports every skipped number as lost (minus the samples of
+//! that topic that arrived but could not be decoded, which are reported as undecodable).
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use futures::StreamExt;
+use ros2_client::{Gid, Subscription};
+use tokio::sync::mpsc;
+
+use crate::ros::msgs::{CylinderPressure, PistonKinematics};
+
+/// History depth of the node's input readers, samples: the most the DDS topic cache holds for
+/// the drain thread (RustDDS keeps a topic cache full once it has filled: about 1 MB per input
+/// topic). It only has to cover how long the
+/// drain thread may be kept from running.
+pub const INPUT_CACHE_DEPTH: usize = 4096;
+
+/// Which input topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Input {
+    /// `engine/cylinder_pressure`.
+    Pressure,
+    /// `engine/piston_kinematics`.
+    Kinematics,
+}
+
+impl Input {
+    /// The source name used in diagnostics.
+    pub fn source(self) -> &'static str {
+        match self {
+            Self::Pressure => "cylinder_pressure",
+            Self::Kinematics => "piston_kinematics",
+        }
+    }
+}
+
+/// Where a sample came from: its DDS writer and that writer's sequence number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Origin {
+    /// The writer's GID.
+    pub writer: Gid,
+    /// The writer's sequence number of the sample (1 for its first).
+    pub sequence: i64,
+}
+
+/// One entry of the queue.
+#[derive(Debug)]
+pub enum Inbound {
+    /// A decoded `CylinderPressure`.
+    Pressure(CylinderPressure, Origin),
+    /// A decoded `PistonKinematics`.
+    Kinematics(PistonKinematics, Origin),
+    /// A sample of `Input` that could not be decoded, with the decoder's error.
+    Undecodable(Input, String),
+}
+
+/// The receiving end of the queue, with its counters.
+#[derive(Debug)]
+pub struct Inbox {
+    rx: mpsc::UnboundedReceiver<Inbound>,
+    queued: Arc<AtomicU64>,
+    peak: Arc<AtomicU64>,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Inbox {
+    /// Starts the drain thread, which owns the two subscriptions from now on.
+    pub fn spawn(
+        pressure: Subscription<CylinderPressure>,
+        kinematics: Subscription<PistonKinematics>,
+    ) -> std::io::Result<Self> {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let queued = Arc::new(AtomicU64::new(0));
+        let peak = Arc::new(AtomicU64::new(0));
+        let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let (q, pk) = (queued.clone(), peak.clone());
+        let thread = std::thread::Builder::new()
+            .name("ringpack-inbox".into())
+            .spawn(move || {
+                let rt = match tokio::runtime::Builder::new_current_thread().build() {
+                    Ok(rt) => rt,
+                    Err(e) => {
+                        eprintln!("ringpack-node: input thread runtime: {e}");
+                        return;
+                    }
+                };
+                rt.block_on(drain(pressure, kinematics, tx, q, pk, stop_rx));
+            })?;
+        Ok(Self {
+            rx,
+            queued,
+            peak,
+            stop: Some(stop),
+            thread: Some(thread),
+        })
+    }
+
+    /// The next queued entry; `None` once the drain thread has ended.
+    pub async fn recv(&mut self) -> Option<Inbound> {
+        let m = self.rx.recv().await;
+        if m.is_some() {
+            self.queued.fetch_sub(1, Ordering::Relaxed);
+        }
+        m
+    }
+
+    /// Entries waiting now.
+    pub fn queued(&self) -> u64 {
+        self.queued.load(Ordering::Relaxed)
+    }
+
+    /// The most entries that ever waited.
+    pub fn peak(&self) -> u64 {
+        self.peak.load(Ordering::Relaxed)
+    }
+
+    /// Stops the drain thread and returns what it had queued and not yet received.
+    pub fn close(mut self) -> Vec<Inbound> {
+        self.shutdown();
+        let mut rest = Vec::new();
+        while let Ok(m) = self.rx.try_recv() {
+            rest.push(m);
+        }
+        rest
+    }
+
+    fn shutdown(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for Inbox {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
+
+async fn drain(
+    pressure: Subscription<CylinderPressure>,
+    kinematics: Subscription<PistonKinematics>,
+    tx: mpsc::UnboundedSender<Inbound>,
+    queued: Arc<AtomicU64>,
+    peak: Arc<AtomicU64>,
+    mut stop: tokio::sync::oneshot::Receiver<()>,
+) {
+    let mut p = Box::pin(pressure.async_stream());
+    let mut k = Box::pin(kinematics.async_stream());
+    loop {
+        let item = tokio::select! {
+            _ = &mut stop => break,
+            m = p.next() => match m {
+                Some(Ok((msg, info))) => Inbound::Pressure(msg, Origin {
+                    writer: info.publisher_gid(),
+                    sequence: info.sequence_number(),
+                }),
+                Some(Err(e)) => Inbound::Undecodable(Input::Pressure, format!("{e:?}")),
+                None => break,
+            },
+            m = k.next() => match m {
+                Some(Ok((msg, info))) => Inbound::Kinematics(msg, Origin {
+                    writer: info.publisher_gid(),
+                    sequence: info.sequence_number(),
+                }),
+                Some(Err(e)) => Inbound::Undecodable(Input::Kinematics, format!("{e:?}")),
+                None => break,
+            },
+        };
+        let n = queued.fetch_add(1, Ordering::Relaxed) + 1;
+        peak.fetch_max(n, Ordering::Relaxed);
+        if tx.send(item).is_err() {
+            break;
+        }
+    }
+}
+
+/// One subscription drained on a thread of its own into an unbounded queue (what [`Inbox`]
+/// does for the node's two inputs), for the publisher's confirmations.
+#[derive(Debug)]
+pub struct Drain<M> {
+    rx: mpsc::UnboundedReceiver<Result<M, String>>,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl<M: serde::de::DeserializeOwned + Send + 'static> Drain<M> {
+    /// Starts the thread, which owns `sub` from now on.
+    pub fn spawn(sub: Subscription<M>, name: &str) -> std::io::Result<Self> {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let (stop, mut stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::Builder::new()
+            .name(name.to_string())
+            .spawn(move || {
+                let Ok(rt) = tokio::runtime::Builder::new_current_thread().build() else {
+                    return;
+                };
+                rt.block_on(async move {
+                    let mut s = Box::pin(sub.async_stream());
+                    loop {
+                        let item = tokio::select! {
+                            _ = &mut stop_rx => break,
+                            m = s.next() => match m {
+                                Some(Ok((m, _))) => Ok(m),
+                                Some(Err(e)) => Err(format!("{e:?}")),
+                                None => break,
+                            },
+                        };
+                        if tx.send(item).is_err() {
+                            break;
+                        }
+                    }
+                });
+            })?;
+        Ok(Self {
+            rx,
+            stop: Some(stop),
+            thread: Some(thread),
+        })
+    }
+
+    /// The next message (or decoding error); `None` once the thread has ended.
+    pub async fn recv(&mut self) -> Option<Result<M, String>> {
+        self.rx.recv().await
+    }
+}
+
+impl<M> Drop for Drain<M> {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// A run of sequence numbers that never arrived from one writer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Gap {
+    /// The topic.
+    pub input: Input,
+    /// Samples lost.
+    pub lost: u64,
+    /// The last sequence number received before the gap.
+    pub after: i64,
+    /// The first one received after it.
+    pub resumed_at: i64,
+}
+
+/// Follows each writer's sequence numbers on the two inputs.
+#[derive(Debug, Default)]
+pub struct GapTracker {
+    last: HashMap<(Input, Gid), i64>,
+    /// Per input, samples that arrived undecodable since the last decoded one: they account
+    /// for as many skipped sequence numbers.
+    undecodable: HashMap<Input, u64>,
+}
+
+impl GapTracker {
+    /// A sample of `input` from `origin` arrived: the gap before it, if any. The first sample
+    /// of a writer starts its count (a reader that matched late misses earlier samples by
+    /// design: the topics are volatile). A sequence number at or below the last one (a
+    /// repeat, or a writer that started again under the same GID) restarts the count too.
+    pub fn observe(&mut self, input: Input, origin: Origin) -> Option<Gap> {
+        let undecodable = self.undecodable.remove(&input).unwrap_or(0);
+        let prev = self
+            .last
+            .insert((input, origin.writer), origin.sequence)?;
+        let skipped = origin.sequence.saturating_sub(prev).saturating_sub(1);
+        if skipped <= 0 {
+            return None;
+        }
+        let lost = (skipped as u64).saturating_sub(undecodable);
+        (lost > 0).then_some(Gap {
+            input,
+            lost,
+            after: prev,
+            resumed_at: origin.sequence,
+        })
+    }
+
+    /// A sample of `input` arrived that could not be decoded.
+    pub fn undecodable(&mut self, input: Input) {
+        *self.undecodable.entry(input).or_default() += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn origin(w: u8, sequence: i64) -> Origin {
+        let mut b = [0u8; 16];
+        b[0] = w;
+        Origin {
+            writer: Gid::from(b),
+            sequence,
+        }
+    }
+
+    #[test]
+    fn consecutive_numbers_are_no_gap_and_skips_are_counted() {
+        let mut g = GapTracker::default();
+        assert_eq!(g.observe(Input::Pressure, origin(1, 5)), None);
+        assert_eq!(g.observe(Input::Pressure, origin(1, 6)), None);
+        let gap = g.observe(Input::Pressure, origin(1, 10)).unwrap();
+        assert_eq!((gap.lost, gap.after, gap.resumed_at), (3, 6, 10));
+        // Another writer and the other topic count apart.
+        assert_eq!(g.observe(Input::Pressure, origin(2, 1)), None);
+        assert_eq!(g.observe(Input::Kinematics, origin(1, 1)), None);
+        assert_eq!(g.observe(Input::Kinematics, origin(1, 3)).unwrap().lost, 1);
+        // A writer that starts again is a new count, not a gap.
+        assert_eq!(g.observe(Input::Pressure, origin(1, 1)), None);
+        assert_eq!(g.observe(Input::Pressure, origin(1, 2)), None);
+    }
+
+    #[test]
+    fn undecodable_samples_are_not_also_lost() {
+        let mut g = GapTracker::default();
+        g.observe(Input::Kinematics, origin(1, 1));
+        g.undecodable(Input::Kinematics);
+        g.undecodable(Input::Kinematics);
+        assert_eq!(g.observe(Input::Kinematics, origin(1, 4)), None);
+        g.undecodable(Input::Kinematics);
+        assert_eq!(g.observe(Input::Kinematics, origin(1, 8)).unwrap().lost, 2);
+    }
+}

@@ -1,0 +1,381 @@
+//! The node under load and faults, over loopback DDS in one process (one `Context` per
+//! participant), HD baseline at 6 cells:
+//!
+//! - `fast_pace_loses_nothing`: the publisher's `fast` pace for a few seconds; every sample
+//!   is processed, none lost, none unconfirmed, in both summaries.
+//! - `undecodable_payload_is_a_diagnostic_and_a_count`: a message of another layout on an
+//!   input topic gets an `undecodable` ERROR on `/diagnostics` and a count in the run summary;
+//!   the next valid sample is processed.
+//! - `lockstep_publisher_stops_when_the_node_is_gone`: the node stops in the middle of a run;
+//!   the publisher ends with `NodeGone` instead of waiting out every remaining sample.
+//! - `soak_keeps_memory_flat`: 200 cycles in lockstep; the process's resident memory at the
+//!   end is within a bound of what it was after the DDS caches filled.
+//!
+//! Every test has a timeout and stops its node itself. Domain ids are unique per test.
+
+mod common;
+
+use std::time::Duration;
+
+use futures::StreamExt;
+use ringpack::ros::args::RosArgs;
+use ringpack::ros::context::{make_loopback_context, publisher_matched, subscription_matched};
+use ringpack::ros::msgs::diagnostic_msgs::DiagnosticArray;
+use ringpack::ros::msgs::{CylinderPressure, PistonKinematics, RingStates, RosMessage};
+use ringpack::ros::node::{reliable_qos, run, NodeSetup, RunSummary};
+use ringpack::ros::publisher::{self, messages, Pace, PublisherError, PublisherOptions};
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
+
+const TIMEOUT: Duration = Duration::from_secs(300);
+
+fn ok<T, E: std::fmt::Debug>(what: &str, r: Result<T, E>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(e) => panic!("{what}: {e:?}"),
+    }
+}
+
+fn setup(extra: &[&str]) -> NodeSetup {
+    let cfg = common::config_path();
+    let mut a = vec![
+        "--ros-args".to_string(),
+        "--params-file".to_string(),
+        cfg.display().to_string(),
+        "-p".to_string(),
+        "solver.cells_per_flank:=6".to_string(),
+    ];
+    a.extend(extra.iter().map(|s| s.to_string()));
+    ok(
+        "setup",
+        NodeSetup::from_args(&ok("args", RosArgs::parse(a)), None),
+    )
+}
+
+fn resolver(ns: &str) -> ringpack::ros::args::NameResolver {
+    let a = vec!["--ros-args".to_string(), "-r".into(), format!("__ns:={ns}")];
+    ok(
+        "resolver",
+        ok("args", RosArgs::parse(a)).resolver("engine_cycle_publisher", "/"),
+    )
+}
+
+fn node(ctx: &Context, name: &str) -> Node {
+    ok(
+        "node",
+        ctx.new_node(
+            ok("name", NodeName::new("/test", name)),
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        ),
+    )
+}
+
+fn publisher<M: serde::Serialize>(node: &mut Node, topic: &str, type_name: &str) -> Publisher<M> {
+    let qos = reliable_qos(100);
+    let t = ok(
+        topic,
+        node.create_topic(
+            &ok(topic, Name::parse(topic)),
+            ros2_client::MessageTypeName::new("ringpack_msgs", type_name),
+            &qos,
+        ),
+    );
+    ok(topic, node.create_publisher::<M>(&t, Some(qos)))
+}
+
+fn subscription<M: RosMessage>(node: &mut Node, topic: &str) -> Subscription<M> {
+    let qos = reliable_qos(1000);
+    let t = ok(
+        topic,
+        node.create_topic(&ok(topic, Name::parse(topic)), M::type_name(), &qos),
+    );
+    ok(topic, node.create_subscription::<M>(&t, Some(qos)))
+}
+
+/// Runs the node with `extra` arguments until `driver` has finished; both results.
+async fn with_node<T>(
+    ctx: &Context,
+    extra: &[&str],
+    driver: impl std::future::Future<Output = T>,
+) -> (RunSummary, T) {
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let node_fut = run(ctx, setup(extra), async {
+        let _ = stop_rx.await;
+    });
+    let driver = async {
+        let r = driver.await;
+        let _ = stop_tx.send(());
+        r
+    };
+    match tokio::time::timeout(TIMEOUT, async { futures::join!(node_fut, driver) }).await {
+        Ok((s, r)) => (ok("node", s), r),
+        Err(_) => panic!("did not finish within {TIMEOUT:?}"),
+    }
+}
+
+#[tokio::test(flavor = "current_thread")]
+async fn fast_pace_loses_nothing() {
+    let domain = common::domain();
+    let cfg = common::config();
+    let cycle = common::cycle(&cfg);
+    let node_ctx = ok("ctx", make_loopback_context(domain));
+    let pub_ctx = ok("ctx", make_loopback_context(domain));
+    // 6 cycles at 1 deg: 4321 samples, published in a few seconds, processed in more.
+    let opts = PublisherOptions {
+        resolution_deg: 1.0,
+        cycles: 6,
+        pace: Pace::Fast,
+        // No confirmation for this long ends the wait: far above a 6-cell sample's time.
+        lockstep_timeout: Duration::from_secs(30),
+        ..Default::default()
+    };
+    let n = publisher::sample_count(opts.resolution_deg, opts.cycles);
+    let res = resolver("/fast_test");
+    let (summary, sent) = with_node(
+        &node_ctx,
+        &["-r", "__ns:=/fast_test"],
+        publisher::run(&pub_ctx, &res, &cycle, &opts),
+    )
+    .await;
+    let sent = ok("publisher", sent);
+    eprintln!("{summary}\npublisher: {sent:?}");
+    assert_eq!(sent.samples_sent, n);
+    assert_eq!(sent.publish_failures, 0, "{sent:?}");
+    assert_eq!(sent.unconfirmed, 0, "{sent:?}");
+    assert_eq!(sent.rejected_by_node, 0, "{sent:?}");
+    let c = &summary.counters;
+    assert_eq!((c.pressure_received, c.kinematics_received), (n, n), "{summary}");
+    assert_eq!(c.processed, n, "{summary}");
+    assert_eq!((c.rejected, c.lost, c.undecodable), (0, 0, 0), "{summary}");
+    assert_eq!(summary.unprocessed_at_stop, 0, "{summary}");
+    assert!(summary.queue_peak >= 1, "{summary}");
+    // The run's mean blowby is its total over the time integrated (no restarts here: the
+    // stamp span of the run).
+    let span = ringpack::ros::node::core::nanos_to_s(
+        publisher::sample_nanos(&cycle, opts.resolution_deg, n - 1),
+    );
+    assert!((summary.simulated_s - span).abs() < 1e-9, "{summary}");
+}
+
+/// A `CylinderPressure` of another layout: only a byte.
+#[derive(Debug, serde::Serialize)]
+struct NotAPressure {
+    x: u8,
+}
+
+#[tokio::test(flavor = "current_thread")]
+async fn undecodable_payload_is_a_diagnostic_and_a_count() {
+    let domain = common::domain();
+    let cfg = common::config();
+    let cycle = common::cycle(&cfg);
+    let node_ctx = ok("ctx", make_loopback_context(domain));
+    let tctx = ok("ctx", make_loopback_context(domain));
+    let mut n = node(&tctx, "undecodable_sender");
+    let ns = "/undecodable_test";
+    let p = publisher::<CylinderPressure>(
+        &mut n,
+        &format!("{ns}/engine/cylinder_pressure"),
+        "CylinderPressure",
+    );
+    let bad = publisher::<NotAPressure>(
+        &mut n,
+        &format!("{ns}/engine/cylinder_pressure"),
+        "CylinderPressure",
+    );
+    let k = publisher::<PistonKinematics>(
+        &mut n,
+        &format!("{ns}/engine/piston_kinematics"),
+        "PistonKinematics",
+    );
+    let rs = subscription::<RingStates>(&mut n, &format!("{ns}/ringpack/ring_states"));
+    let diag = subscription::<DiagnosticArray>(&mut n, "/diagnostics");
+    let spin = tokio::spawn(ok("spinner", n.spinner()).spin());
+    let res = 10.0;
+    let driver = async {
+        subscription_matched(&p, &n).await;
+        subscription_matched(&bad, &n).await;
+        subscription_matched(&k, &n).await;
+        publisher_matched(&rs, &n).await;
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        let mut outputs = Box::pin(rs.async_stream());
+        let mut diags = Box::pin(diag.async_stream());
+        let (p0, k0) = messages(&cycle, res, 1000, 0);
+        ok("publish", p.async_publish(p0).await);
+        ok("publish", k.async_publish(k0).await);
+        ok("first output", tokio::time::timeout(Duration::from_secs(30), outputs.next()).await);
+        ok("publish", bad.async_publish(NotAPressure { x: 7 }).await);
+        let found = tokio::time::timeout(Duration::from_secs(30), async {
+            while let Some(Ok((d, _))) = diags.next().await {
+                if let Some(s) = d.status.iter().find(|s| s.message.starts_with("undecodable")) {
+                    return Some(s.clone());
+                }
+            }
+            None
+        })
+        .await;
+        let (p1, k1) = messages(&cycle, res, 1000, 1);
+        let stamp = p1.header.stamp;
+        ok("publish", p.async_publish(p1).await);
+        ok("publish", k.async_publish(k1).await);
+        let next = tokio::time::timeout(Duration::from_secs(30), outputs.next()).await;
+        (found, stamp, next)
+    };
+    let (summary, (found, stamp, next)) =
+        with_node(&node_ctx, &["-r", &format!("__ns:={ns}")], driver).await;
+    spin.abort();
+    let status = ok("undecodable diagnostic", found).expect("an undecodable diagnostic");
+    assert_eq!(
+        status.level,
+        ringpack::ros::msgs::diagnostic_msgs::DiagnosticStatus::ERROR
+    );
+    assert_eq!(status.name, "ringpack: cylinder_pressure");
+    assert!(
+        status
+            .values
+            .iter()
+            .any(|kv| kv.key == "reason" && kv.value == "undecodable"),
+        "{status:?}"
+    );
+    match next {
+        Ok(Some(Ok((m, _)))) => assert_eq!(m.header.stamp, stamp),
+        other => panic!("no output after the undecodable message: {other:?}"),
+    }
+    assert_eq!(summary.counters.undecodable, 1, "{summary}");
+    assert_eq!(summary.counters.lost, 0, "{summary}");
+    assert_eq!(summary.counters.processed, 2, "{summary}");
+    assert!(summary.to_string().contains("1 undecodable"), "{summary}");
+}
+
+#[tokio::test(flavor = "current_thread")]
+async fn lockstep_publisher_stops_when_the_node_is_gone() {
+    let domain = common::domain();
+    let cfg = common::config();
+    let cycle = common::cycle(&cfg);
+    let node_ctx = ok("ctx", make_loopback_context(domain));
+    let pub_ctx = ok("ctx", make_loopback_context(domain));
+    let listen_ctx = ok("ctx", make_loopback_context(domain));
+    let ns = "/gone_test";
+    let mut l = node(&listen_ctx, "gone_listener");
+    let rs = subscription::<RingStates>(&mut l, &format!("{ns}/ringpack/ring_states"));
+    let spin = tokio::spawn(ok("spinner", l.spinner()).spin());
+    let opts = PublisherOptions {
+        resolution_deg: 1.0,
+        cycles: 100,
+        pace: Pace::Lockstep,
+        lockstep_timeout: Duration::from_secs(10),
+        ..Default::default()
+    };
+    let total = publisher::sample_count(opts.resolution_deg, opts.cycles);
+    let res = resolver(ns);
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let node_fut = async {
+        let s = run(&node_ctx, setup(&["-r", &format!("__ns:={ns}")]), async {
+            let _ = stop_rx.await;
+        })
+        .await;
+        // The node is gone (its subscriptions with it); the publisher must notice.
+        s
+    };
+    let stopper = async {
+        publisher_matched(&rs, &l).await;
+        let mut s = Box::pin(rs.async_stream());
+        for _ in 0..20 {
+            let _ = tokio::time::timeout(Duration::from_secs(30), s.next()).await;
+        }
+        let _ = stop_tx.send(());
+    };
+    let run_pub = publisher::run(&pub_ctx, &res, &cycle, &opts);
+    let (summary, (), result) =
+        match tokio::time::timeout(TIMEOUT, async { futures::join!(node_fut, stopper, run_pub) })
+            .await
+        {
+            Ok(x) => x,
+            Err(_) => panic!("the publisher did not give up within {TIMEOUT:?}"),
+        };
+    spin.abort();
+    let summary = ok("node", summary);
+    match result {
+        Err(PublisherError::NodeGone {
+            summary: sent,
+            total: t,
+            confirmed,
+            ..
+        }) => {
+            assert_eq!(t, total);
+            assert!(sent.samples_sent < total, "{sent:?}");
+            assert!(confirmed >= 20 && confirmed <= summary.counters.processed + 1);
+            // At most the sample in flight when the node stopped timed out.
+            assert!(sent.lockstep_timeouts <= 1, "{sent:?}");
+        }
+        other => panic!("expected NodeGone, got {other:?}"),
+    }
+}
+
+/// Resident memory of this process, kB.
+fn rss_kb() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0)
+}
+
+#[tokio::test(flavor = "current_thread")]
+async fn soak_keeps_memory_flat() {
+    let domain = common::domain();
+    let cfg = common::config();
+    let cycle = common::cycle(&cfg);
+    let node_ctx = ok("ctx", make_loopback_context(domain));
+    let pub_ctx = ok("ctx", make_loopback_context(domain));
+    let listen_ctx = ok("ctx", make_loopback_context(domain));
+    let ns = "/soak_test";
+    let mut l = node(&listen_ctx, "soak_listener");
+    let rs = subscription::<RingStates>(&mut l, &format!("{ns}/ringpack/ring_states"));
+    let spin = tokio::spawn(ok("spinner", l.spinner()).spin());
+    // 200 cycles at 20 deg: 7201 samples.
+    let res_deg = 20.0;
+    let cycles = 200;
+    let per_cycle = (720.0 / res_deg) as u64;
+    let opts = PublisherOptions {
+        resolution_deg: res_deg,
+        cycles,
+        pace: Pace::Lockstep,
+        ..Default::default()
+    };
+    let res = resolver(ns);
+    let watcher = async {
+        publisher_matched(&rs, &l).await;
+        let mut s = Box::pin(rs.async_stream());
+        let mut seen = 0u64;
+        let mut marks = Vec::new();
+        while let Ok(Some(_)) = tokio::time::timeout(Duration::from_secs(60), s.next()).await {
+            seen += 1;
+            if seen.is_multiple_of(20 * per_cycle) {
+                marks.push((seen / per_cycle, rss_kb()));
+            }
+            if seen == per_cycle * cycles as u64 + 1 {
+                break;
+            }
+        }
+        marks
+    };
+    let (summary, (sent, marks)) = with_node(&node_ctx, &["-r", &format!("__ns:={ns}")], async {
+        futures::join!(publisher::run(&pub_ctx, &res, &cycle, &opts), watcher)
+    })
+    .await;
+    spin.abort();
+    let sent = ok("publisher", sent);
+    eprintln!("{summary}\nRSS (cycle, kB): {marks:?}");
+    assert_eq!(sent.lockstep_timeouts, 0, "{sent:?}");
+    assert_eq!(summary.counters.processed, per_cycle * cycles as u64 + 1);
+    assert_eq!(summary.counters.lost, 0);
+    // The DDS topic caches (4096 samples per topic) fill within the first 120 cycles (37
+    // samples a cycle): memory after that must stay flat: within 8 MB from cycle 120 to 200.
+    let at = |c: u64| marks.iter().find(|(k, _)| *k == c).map(|(_, r)| *r);
+    let (a, b) = (at(120).expect("RSS at cycle 120"), at(200).expect("RSS at 200"));
+    assert!(
+        b <= a + 8 * 1024,
+        "resident memory grew from {a} kB at cycle 120 to {b} kB at cycle 200: {marks:?}"
+    );
+}
