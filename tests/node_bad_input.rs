@@ -492,12 +492,21 @@ fn absurd_crank_angles_are_rejected_and_do_not_poison_the_unwrap() {
                 m.crank_angle = bad;
             }
             let ev = rig.send(p.clone(), m);
-            expect_diag(
-                &ev,
-                Reason::BadCrankAngle,
-                DiagnosticStatus::ERROR,
-                p.header.stamp,
-            );
+            if which == 2 {
+                // Each bad message has its own diagnostic.
+                let d = diags(&ev);
+                assert_eq!(d.len(), 2, "{d:#?}");
+                assert!(d.iter().all(|d| d.reason == Reason::BadCrankAngle
+                    && d.level == DiagnosticStatus::ERROR
+                    && d.stamp == p.header.stamp));
+            } else {
+                expect_diag(
+                    &ev,
+                    Reason::BadCrankAngle,
+                    DiagnosticStatus::ERROR,
+                    p.header.stamp,
+                );
+            }
             assert!(outputs(&ev).is_empty(), "{ev:#?}");
             k += 1;
         }

@@ -8,7 +8,7 @@
    end magic) with `mcap_ros2.decoder.DecoderFactory`, decoding every message.
 
 Prints one JSON object: per reader, the message count of every topic, and the header stamps
-(ns) of /ringpack/ring_states. Exit status: 0 both read the bag, 1 a reader failed, 3 a
+(ns) of the topic ending in /ringpack/ring_states. Exit status: 0 both read the bag, 1 a reader failed, 3 a
 package is missing. Install: python3 -m pip install -r tests/requirements.txt
 """
 
@@ -39,7 +39,7 @@ def read_rosbags(bag: Path):
         for conn, _t, raw in r.messages():
             msg = r.deserialize(raw, conn.msgtype)
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            if conn.topic == "/ringpack/ring_states":
+            if conn.topic.endswith("/ringpack/ring_states"):
                 stamps.append(stamp_ns(msg))
     return {"metadata": meta, "counts": counts, "ring_states": stamps}
 
@@ -55,7 +55,7 @@ def read_mcap(bag: Path):
                 raise RuntimeError(f"{f}: no summary section")
             for _schema, channel, _message, msg in reader.iter_decoded_messages():
                 counts[channel.topic] = counts.get(channel.topic, 0) + 1
-                if channel.topic == "/ringpack/ring_states":
+                if channel.topic.endswith("/ringpack/ring_states"):
                     stamps.append(stamp_ns(msg))
     return {"counts": counts, "ring_states": stamps}
 

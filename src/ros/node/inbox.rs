@@ -74,10 +74,26 @@ pub enum Inbound {
     Undecodable(Input, String),
 }
 
-/// The receiving end of the queue, with its counters.
+impl Inbound {
+    /// The order the node takes entries in: by stamp (ns), an undecodable entry first.
+    fn order(&self) -> i64 {
+        match self {
+            Self::Pressure(m, _) => m.header.stamp.to_nanos(),
+            Self::Kinematics(m, _) => m.header.stamp.to_nanos(),
+            Self::Undecodable(..) => i64::MIN,
+        }
+    }
+}
+
+/// The receiving end of the queue, with its counters. The two topics are queued apart and
+/// handed out merged by stamp, so that a backlog of one topic does not fill the node's
+/// pending set while the partners wait behind it in the other.
 #[derive(Debug)]
 pub struct Inbox {
-    rx: mpsc::UnboundedReceiver<Inbound>,
+    rx_p: mpsc::UnboundedReceiver<Inbound>,
+    rx_k: mpsc::UnboundedReceiver<Inbound>,
+    head_p: Option<Inbound>,
+    head_k: Option<Inbound>,
     queued: Arc<AtomicU64>,
     peak: Arc<AtomicU64>,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
@@ -90,7 +106,8 @@ impl Inbox {
         pressure: Subscription<CylinderPressure>,
         kinematics: Subscription<PistonKinematics>,
     ) -> std::io::Result<Self> {
-        let (tx, rx) = mpsc::unbounded_channel();
+        let (tx_p, rx_p) = mpsc::unbounded_channel();
+        let (tx_k, rx_k) = mpsc::unbounded_channel();
         let queued = Arc::new(AtomicU64::new(0));
         let peak = Arc::new(AtomicU64::new(0));
         let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
@@ -105,10 +122,13 @@ impl Inbox {
                         return;
                     }
                 };
-                rt.block_on(drain(pressure, kinematics, tx, q, pk, stop_rx));
+                rt.block_on(drain(pressure, kinematics, [tx_p, tx_k], q, pk, stop_rx));
             })?;
         Ok(Self {
-            rx,
+            rx_p,
+            rx_k,
+            head_p: None,
+            head_k: None,
             queued,
             peak,
             stop: Some(stop),
@@ -116,13 +136,37 @@ impl Inbox {
         })
     }
 
-    /// The next queued entry; `None` once the drain thread has ended.
+    /// The next queued entry, the older head of the two topics' queues (waiting for one if
+    /// both are empty); `None` once the drain thread has ended and both queues are empty.
     pub async fn recv(&mut self) -> Option<Inbound> {
-        let m = self.rx.recv().await;
-        if m.is_some() {
+        loop {
+            if self.head_p.is_none() {
+                self.head_p = self.rx_p.try_recv().ok();
+            }
+            if self.head_k.is_none() {
+                self.head_k = self.rx_k.try_recv().ok();
+            }
+            let take_p = match (&self.head_p, &self.head_k) {
+                (Some(p), Some(k)) => p.order() <= k.order(),
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => {
+                    tokio::select! {
+                        Some(m) = self.rx_p.recv() => self.head_p = Some(m),
+                        Some(m) = self.rx_k.recv() => self.head_k = Some(m),
+                        else => return None,
+                    }
+                    continue;
+                }
+            };
+            let m = if take_p {
+                self.head_p.take()
+            } else {
+                self.head_k.take()
+            };
             self.queued.fetch_sub(1, Ordering::Relaxed);
+            return m;
         }
-        m
     }
 
     /// Entries waiting now.
@@ -138,8 +182,12 @@ impl Inbox {
     /// Stops the drain thread and returns what it had queued and not yet received.
     pub fn close(mut self) -> Vec<Inbound> {
         self.shutdown();
-        let mut rest = Vec::new();
-        while let Ok(m) = self.rx.try_recv() {
+        let mut rest: Vec<Inbound> = self.head_p.take().into_iter().collect();
+        rest.extend(self.head_k.take());
+        while let Ok(m) = self.rx_p.try_recv() {
+            rest.push(m);
+        }
+        while let Ok(m) = self.rx_k.try_recv() {
             rest.push(m);
         }
         rest
@@ -164,7 +212,7 @@ impl Drop for Inbox {
 async fn drain(
     pressure: Subscription<CylinderPressure>,
     kinematics: Subscription<PistonKinematics>,
-    tx: mpsc::UnboundedSender<Inbound>,
+    tx: [mpsc::UnboundedSender<Inbound>; 2],
     queued: Arc<AtomicU64>,
     peak: Arc<AtomicU64>,
     mut stop: tokio::sync::oneshot::Receiver<()>,
@@ -172,28 +220,28 @@ async fn drain(
     let mut p = Box::pin(pressure.async_stream());
     let mut k = Box::pin(kinematics.async_stream());
     loop {
-        let item = tokio::select! {
+        let (item, to) = tokio::select! {
             _ = &mut stop => break,
             m = p.next() => match m {
-                Some(Ok((msg, info))) => Inbound::Pressure(msg, Origin {
+                Some(Ok((msg, info))) => (Inbound::Pressure(msg, Origin {
                     writer: info.publisher_gid(),
                     sequence: info.sequence_number(),
-                }),
-                Some(Err(e)) => Inbound::Undecodable(Input::Pressure, format!("{e:?}")),
+                }), 0),
+                Some(Err(e)) => (Inbound::Undecodable(Input::Pressure, format!("{e:?}")), 0),
                 None => break,
             },
             m = k.next() => match m {
-                Some(Ok((msg, info))) => Inbound::Kinematics(msg, Origin {
+                Some(Ok((msg, info))) => (Inbound::Kinematics(msg, Origin {
                     writer: info.publisher_gid(),
                     sequence: info.sequence_number(),
-                }),
-                Some(Err(e)) => Inbound::Undecodable(Input::Kinematics, format!("{e:?}")),
+                }), 1),
+                Some(Err(e)) => (Inbound::Undecodable(Input::Kinematics, format!("{e:?}")), 1),
                 None => break,
             },
         };
         let n = queued.fetch_add(1, Ordering::Relaxed) + 1;
         peak.fetch_max(n, Ordering::Relaxed);
-        if tx.send(item).is_err() {
+        if tx[to].send(item).is_err() {
             break;
         }
     }
