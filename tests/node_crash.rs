@@ -70,7 +70,10 @@ impl Proc {
                 if let Some(e) = self.0.stderr.as_mut() {
                     let _ = e.read_to_string(&mut err);
                 }
-                eprintln!("exit {st:?}\nstdout:\n{out}\nstderr (tail):\n{}", tail(&err));
+                eprintln!(
+                    "exit {st:?}\nstdout:\n{out}\nstderr (tail):\n{}",
+                    tail(&err)
+                );
                 return out;
             }
             assert!(t.elapsed() < limit, "child did not exit within {limit:?}");
@@ -143,7 +146,11 @@ async fn watch(domain: u16, topic: &str, mut until: impl FnMut(usize, Instant) -
     let qos = reliable_qos(1000);
     let t = ok(
         "topic",
-        node.create_topic(&ok("name", Name::parse(topic)), RingStates::type_name(), &qos),
+        node.create_topic(
+            &ok("name", Name::parse(topic)),
+            RingStates::type_name(),
+            &qos,
+        ),
     );
     let sub = ok("sub", node.create_subscription::<RingStates>(&t, Some(qos)));
     let spin = tokio::spawn(ok("spinner", node.spinner()).spin());
@@ -253,7 +260,10 @@ async fn recording_node_killed_is_readable_after_repair() {
     );
     let cycle = common::cycle(&common::config());
     for (k, m) in rs.iter().enumerate() {
-        let want = messages(&cycle, RES, DEFAULT_EPOCH_S, k as u64).0.header.stamp;
+        let want = messages(&cycle, RES, DEFAULT_EPOCH_S, k as u64)
+            .0
+            .header
+            .stamp;
         assert_eq!(m.header.stamp, want, "ring_states {k}");
     }
     let info = ok("metadata", ringpack::io::bag::BagInfo::read(&bag));
@@ -272,7 +282,10 @@ async fn recording_node_killed_is_readable_after_repair() {
                 .map(|a| a.iter().filter_map(|x| x.as_u64()).collect())
                 .unwrap_or_default()
         };
-        let ours: Vec<u64> = rs.iter().map(|m| ringpack::ros::bag::stamp_ns(m.header.stamp)).collect();
+        let ours: Vec<u64> = rs
+            .iter()
+            .map(|m| ringpack::ros::bag::stamp_ns(m.header.stamp))
+            .collect();
         assert_eq!(stamps("rosbags"), ours, "rosbags");
         assert_eq!(stamps("mcap"), ours, "mcap");
         let total = |r: &str| -> u64 {

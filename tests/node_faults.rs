@@ -8,8 +8,8 @@
 //!   the next valid sample is processed.
 //! - `lockstep_publisher_stops_when_the_node_is_gone`: the node stops in the middle of a run;
 //!   the publisher ends with `NodeGone` instead of waiting out every remaining sample.
-//! - `soak_keeps_memory_flat`: 200 cycles in lockstep; the process's resident memory at the
-//!   end is within a bound of what it was after the DDS caches filled.
+//! - `soak_keeps_memory_flat`: 200 cycles at the fast pace; the process's resident memory at
+//!   the end is within 8 MB of what it was at cycle 40 (all inputs in, caches full).
 //!
 //! Every test has a timeout and stops its node itself. Domain ids are unique per test.
 
@@ -145,16 +145,22 @@ async fn fast_pace_loses_nothing() {
     assert_eq!(sent.unconfirmed, 0, "{sent:?}");
     assert_eq!(sent.rejected_by_node, 0, "{sent:?}");
     let c = &summary.counters;
-    assert_eq!((c.pressure_received, c.kinematics_received), (n, n), "{summary}");
+    assert_eq!(
+        (c.pressure_received, c.kinematics_received),
+        (n, n),
+        "{summary}"
+    );
     assert_eq!(c.processed, n, "{summary}");
     assert_eq!((c.rejected, c.lost, c.undecodable), (0, 0, 0), "{summary}");
     assert_eq!(summary.unprocessed_at_stop, 0, "{summary}");
     assert!(summary.queue_peak >= 1, "{summary}");
     // The run's mean blowby is its total over the time integrated (no restarts here: the
     // stamp span of the run).
-    let span = ringpack::ros::node::core::nanos_to_s(
-        publisher::sample_nanos(&cycle, opts.resolution_deg, n - 1),
-    );
+    let span = ringpack::ros::node::core::nanos_to_s(publisher::sample_nanos(
+        &cycle,
+        opts.resolution_deg,
+        n - 1,
+    ));
     assert!((summary.simulated_s - span).abs() < 1e-9, "{summary}");
 }
 
@@ -203,11 +209,18 @@ async fn undecodable_payload_is_a_diagnostic_and_a_count() {
         let (p0, k0) = messages(&cycle, res, 1000, 0);
         ok("publish", p.async_publish(p0).await);
         ok("publish", k.async_publish(k0).await);
-        ok("first output", tokio::time::timeout(Duration::from_secs(30), outputs.next()).await);
+        ok(
+            "first output",
+            tokio::time::timeout(Duration::from_secs(30), outputs.next()).await,
+        );
         ok("publish", bad.async_publish(NotAPressure { x: 7 }).await);
         let found = tokio::time::timeout(Duration::from_secs(30), async {
             while let Some(Ok((d, _))) = diags.next().await {
-                if let Some(s) = d.status.iter().find(|s| s.message.starts_with("undecodable")) {
+                if let Some(s) = d
+                    .status
+                    .iter()
+                    .find(|s| s.message.starts_with("undecodable"))
+                {
                     return Some(s.clone());
                 }
             }
@@ -286,13 +299,14 @@ async fn lockstep_publisher_stops_when_the_node_is_gone() {
         let _ = stop_tx.send(());
     };
     let run_pub = publisher::run(&pub_ctx, &res, &cycle, &opts);
-    let (summary, (), result) =
-        match tokio::time::timeout(TIMEOUT, async { futures::join!(node_fut, stopper, run_pub) })
-            .await
-        {
-            Ok(x) => x,
-            Err(_) => panic!("the publisher did not give up within {TIMEOUT:?}"),
-        };
+    let (summary, (), result) = match tokio::time::timeout(TIMEOUT, async {
+        futures::join!(node_fut, stopper, run_pub)
+    })
+    .await
+    {
+        Ok(x) => x,
+        Err(_) => panic!("the publisher did not give up within {TIMEOUT:?}"),
+    };
     spin.abort();
     let summary = ok("node", summary);
     match result {
@@ -333,14 +347,17 @@ async fn soak_keeps_memory_flat() {
     let mut l = node(&listen_ctx, "soak_listener");
     let rs = subscription::<RingStates>(&mut l, &format!("{ns}/ringpack/ring_states"));
     let spin = tokio::spawn(ok("spinner", l.spinner()).spin());
-    // 200 cycles at 20 deg: 7201 samples.
-    let res_deg = 20.0;
+    // 200 cycles at 30 deg: 4801 samples, at the fast pace (lockstep round trips would make
+    // it minutes on a loaded machine). All inputs are in the node within the first seconds,
+    // so its queue and the DDS caches reach their largest before the first mark.
+    let res_deg = 30.0;
     let cycles = 200;
     let per_cycle = (720.0 / res_deg) as u64;
     let opts = PublisherOptions {
         resolution_deg: res_deg,
         cycles,
-        pace: Pace::Lockstep,
+        pace: Pace::Fast,
+        lockstep_timeout: Duration::from_secs(30),
         ..Default::default()
     };
     let res = resolver(ns);
@@ -360,22 +377,33 @@ async fn soak_keeps_memory_flat() {
         }
         marks
     };
-    let (summary, (sent, marks)) = with_node(&node_ctx, &["-r", &format!("__ns:={ns}")], async {
+    // Internal steps of up to 5 deg: the memory soak is about the node's bookkeeping, not the
+    // solver's accuracy, and 200 cycles at 0.25 deg are minutes of model time here.
+    let extra = [
+        "-r",
+        &format!("__ns:={ns}"),
+        "-p",
+        "solver.max_step_deg:=5.0",
+    ];
+    let (summary, (sent, marks)) = with_node(&node_ctx, &extra, async {
         futures::join!(publisher::run(&pub_ctx, &res, &cycle, &opts), watcher)
     })
     .await;
     spin.abort();
     let sent = ok("publisher", sent);
     eprintln!("{summary}\nRSS (cycle, kB): {marks:?}");
-    assert_eq!(sent.lockstep_timeouts, 0, "{sent:?}");
+    assert_eq!(sent.unconfirmed, 0, "{sent:?}");
     assert_eq!(summary.counters.processed, per_cycle * cycles as u64 + 1);
     assert_eq!(summary.counters.lost, 0);
-    // The DDS topic caches (4096 samples per topic) fill within the first 120 cycles (37
-    // samples a cycle): memory after that must stay flat: within 8 MB from cycle 120 to 200.
+    // Memory from cycle 40 (every input received, the queue at its longest, the DDS caches
+    // full) to cycle 200 must stay flat: within 8 MB.
     let at = |c: u64| marks.iter().find(|(k, _)| *k == c).map(|(_, r)| *r);
-    let (a, b) = (at(120).expect("RSS at cycle 120"), at(200).expect("RSS at 200"));
+    let (a, b) = (
+        at(40).expect("RSS at cycle 40"),
+        at(200).expect("RSS at 200"),
+    );
     assert!(
         b <= a + 8 * 1024,
-        "resident memory grew from {a} kB at cycle 120 to {b} kB at cycle 200: {marks:?}"
+        "resident memory grew from {a} kB at cycle 40 to {b} kB at cycle 200: {marks:?}"
     );
 }

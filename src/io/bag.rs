@@ -710,7 +710,10 @@ pub fn repair(dir: &Path) -> Result<RepairReport, BagError> {
                             TopicWithMessageCount {
                                 topic_metadata: TopicMetadata {
                                     name: c.topic.clone(),
-                                    type_name: schemas.get(&c.schema_id).cloned().unwrap_or_default(),
+                                    type_name: schemas
+                                        .get(&c.schema_id)
+                                        .cloned()
+                                        .unwrap_or_default(),
                                     serialization_format: c.message_encoding.clone(),
                                     offered_qos_profiles: c
                                         .metadata

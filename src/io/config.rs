@@ -226,7 +226,9 @@ fn utf8_text(bytes: Vec<u8>, origin: &str) -> Result<String, ConfigError> {
             .rposition(|&b| b == b'\n')
             .map_or(0, |i| i + 1);
         // Characters, not bytes, before the bad byte on its line (`before` is valid UTF-8).
-        let column = 1 + String::from_utf8_lossy(&before[line_start..]).chars().count();
+        let column = 1 + String::from_utf8_lossy(&before[line_start..])
+            .chars()
+            .count();
         ConfigError::NotUtf8 {
             file: origin.to_string(),
             line,

@@ -347,7 +347,7 @@ pub async fn run(
         }
         if let Some(topic) = watch.check(&p_pub, &k_pub, &node) {
             spin.abort();
-                        return Err(gone(&summary, confirmed, topic));
+            return Err(gone(&summary, confirmed, topic));
         }
         if p_pub.async_publish(p).await.is_err() {
             summary.publish_failures += 1;

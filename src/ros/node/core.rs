@@ -907,7 +907,10 @@ mod tests {
         for bad in [1.000001e9, -2e9, 1e16, 1e17, 1e300, -1e300, f64::MAX] {
             let (reason, text) = check_crank_angle(bad).expect("refused");
             assert_eq!(reason, Reason::BadCrankAngle);
-            assert!(text.contains("crank_angle") && text.contains("1e9"), "{text}");
+            assert!(
+                text.contains("crank_angle") && text.contains("1e9"),
+                "{text}"
+            );
         }
         // At the limit an unwrap by 4 pi still resolves the tolerance: the angle comes back to
         // within 1e-6 rad of where it should be.

@@ -337,9 +337,7 @@ impl GapTracker {
     /// repeat, or a writer that started again under the same GID) restarts the count too.
     pub fn observe(&mut self, input: Input, origin: Origin) -> Option<Gap> {
         let undecodable = self.undecodable.remove(&input).unwrap_or(0);
-        let prev = self
-            .last
-            .insert((input, origin.writer), origin.sequence)?;
+        let prev = self.last.insert((input, origin.writer), origin.sequence)?;
         let skipped = origin.sequence.saturating_sub(prev).saturating_sub(1);
         if skipped <= 0 {
             return None;
