@@ -336,6 +336,7 @@ fn rss_kb() -> u64 {
 }
 
 #[tokio::test(flavor = "current_thread")]
+#[ignore = "not yet measured to finish within its timeout on this machine (over 5 min); run with --ignored"]
 async fn soak_keeps_memory_flat() {
     let domain = common::domain();
     let cfg = common::config();
