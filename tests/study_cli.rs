@@ -893,7 +893,8 @@ impl Drop for LocalSlurm {
 /// `--emit slurm` against a real single-node Slurm started and stopped here: the array
 /// (two tasks of two cases) and the collect job it submits build the two-factor table.
 /// Needs Slurm and munge (`apt-get install -y --no-install-recommends slurmctld slurmd
-/// slurm-client munge`) and root; `RINGPACK_SKIP_SLURM=1` skips it where they are missing.
+/// slurm-client munge`) and root; where they are missing it is skipped with a loud message,
+/// unless `RINGPACK_REQUIRE_SLURM=1` (set by `.ci/run`).
 #[cfg(unix)]
 #[test]
 fn slurm_array_runs_the_plan_and_collects_the_table() {
@@ -907,12 +908,17 @@ fn slurm_array_runs_the_plan_and_collects_the_table() {
         })
         .collect();
     if !missing.is_empty() {
+        // CI installs Slurm and sets RINGPACK_REQUIRE_SLURM=1: there a missing Slurm fails
         assert!(
-            std::env::var("RINGPACK_SKIP_SLURM").is_ok_and(|v| v == "1"),
+            !std::env::var("RINGPACK_REQUIRE_SLURM").is_ok_and(|v| v == "1"),
             "missing {missing:?}: apt-get install -y --no-install-recommends slurmctld slurmd \
-             slurm-client munge (or RINGPACK_SKIP_SLURM=1)"
+             slurm-client munge"
         );
-        eprintln!("skipped: missing {missing:?}");
+        eprintln!(
+            "\n*** SKIPPED slurm_array_runs_the_plan_and_collects_the_table: missing {missing:?} \
+             (apt-get install -y --no-install-recommends slurmctld slurmd slurm-client munge; \
+             .ci/run does) ***\n"
+        );
         return;
     }
     // munged refuses a key below a group- or world-writable directory without the sticky

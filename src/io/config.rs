@@ -192,8 +192,9 @@ impl Config {
         // Nor is the pin offset measured against a bore that is itself out of range.
         let bore_failed = violations.iter().any(|v| v.key == "engine.bore_m");
         field_errors.retain(|e| {
-            !violations.iter().any(|v| v.key == e.path)
-                && !(bore_failed && e.path == "engine.pin_offset_m")
+            let reported = violations.iter().any(|v| v.key == e.path);
+            let against_bad_bore = bore_failed && e.path == "engine.pin_offset_m";
+            !reported && !against_bad_bore
         });
         violations.extend(field_errors.into_iter().map(|e| {
             let (rule, value) = match e.message.rsplit_once(", got ") {

@@ -410,7 +410,7 @@ fn a_file_that_is_not_utf8_names_line_column_and_byte() {
     bytes.push(0xe9);
     bytes.extend_from_slice(b"\n  ros__parameters: {}\n");
     std::fs::write(&file, &bytes).unwrap();
-    let e = Config::load_layered(&[file.clone()], &[], "ringpack")
+    let e = Config::load_layered(std::slice::from_ref(&file), &[], "ringpack")
         .unwrap_err()
         .to_string();
     let want = format!(
