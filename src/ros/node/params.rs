@@ -126,13 +126,30 @@ fn config_rows(text: &str) -> Vec<Row> {
             if let Some((p, _)) = full.rsplit_once(SEPARATOR) {
                 parent = format!("{p}{SEPARATOR}");
             }
-            rows.push(Row {
-                pattern: full,
-                description: description.clone(),
-            });
+            for pattern in expand_braces(&full) {
+                rows.push(Row {
+                    pattern,
+                    description: description.clone(),
+                });
+            }
         }
     }
     rows
+}
+
+/// `a.{b,c}.d` as `a.b.d` and `a.c.d` (every brace group of a documented key, the way
+/// docs/config.md writes keys that share a row); a key without braces as itself.
+fn expand_braces(key: &str) -> Vec<String> {
+    let Some((head, rest)) = key.split_once('{') else {
+        return vec![key.to_string()];
+    };
+    let Some((alternatives, tail)) = rest.split_once('}') else {
+        return vec![key.to_string()];
+    };
+    alternatives
+        .split(',')
+        .flat_map(|alt| expand_braces(&format!("{head}{}{tail}", alt.trim())))
+        .collect()
 }
 
 /// The rows of the `| `node.KEY` | default | meaning |` table of `docs/ros.md`.
@@ -504,6 +521,15 @@ mod tests {
         assert_eq!(names(&all, &["use_sim_time"], 1), ["use_sim_time"]);
         let r = list(all.iter().copied(), &["rings.top.reservoirs".into()], 1);
         assert_eq!(r.prefixes, ["rings.top.reservoirs"]);
+    }
+
+    #[test]
+    fn brace_groups_of_a_documented_key_expand() {
+        assert_eq!(
+            expand_braces("m.{intake,exhaust}.{first,second}_a"),
+            ["m.intake.first_a", "m.intake.second_a", "m.exhaust.first_a", "m.exhaust.second_a"]
+        );
+        assert_eq!(expand_braces("plain.key"), ["plain.key"]);
     }
 
     #[test]
