@@ -403,17 +403,26 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
                 "{p}groove_oil_fill {}",
                 fill[k]
             );
-            // fixed reservoirs (the example file): the configured height at every sample
+            // the model's height at every sample; the example file's reservoirs follow the
+            // groove's oil, so it is the configured height at the initial fill (sample 0)
             assert_eq!(tid[k], of[k].tid_reservoir_height[ri]);
-            assert_eq!(tid[k], configured_tid, "{p}reservoir_tid_m at sample {k}");
-            // Rebuilt from the profiles, lift and twist: equal to the model's own mid-flank
-            // clearance up to rounding.
+            if k == 0 {
+                assert_eq!(tid[k], configured_tid, "{p}reservoir_tid_m at sample 0");
+            }
+            // Rebuilt from the profiles, lift and twist: the model's own mid-flank clearance
+            // up to the reconstruction's error. Where the cut ends are faces the middle cells
+            // are off mid-flank and the reconstruction is off by about the twist change times
+            // that offset: up to 2.3 um for the twisted second ring. A known limitation of
+            // the recording's mid-flank columns (docs/ros.md); bounded here by 5 % of the
+            // ring's axial clearance.
+            let ring = &cfg.ring_pack.rings[ri];
+            let bound = 0.05 * (ring.groove_height_m - ring.height_m);
             for (got, want, what) in [
                 (up[k], mid_ref[k][ri][0], "upper"),
                 (lo[k], mid_ref[k][ri][1], "lower"),
             ] {
                 assert!(
-                    (got - want).abs() < 1e-12,
+                    (got - want).abs() < bound,
                     "{p} mid clearance {what} at sample {k}: {got:e} vs model {want:e}"
                 );
             }
@@ -453,9 +462,6 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
         "ring2_second_oil_accumulated",
         "region_pressures",
         "region_pressures_log",
-        // 0 ..= 720 deg is two cycles (the end sample starts the second): the groove oil
-        // fill from OilFlows.groove_oil_fill (no flank-oil panel: not in the messages)
-        "groove_filling",
     ] {
         for ext in ["png", "svg"] {
             let p = figs.join(format!("{f}.{ext}"));
@@ -463,6 +469,9 @@ async fn recordings_read_back_with_rosbags_and_mcap() {
             assert!(len > 1000, "{}: missing or empty", p.display());
         }
     }
+    // 0 ..= 720 deg spans one whole cycle (the end sample is tagged with the next): no
+    // groove-filling figure, which needs two
+    assert!(!figs.join("groove_filling.png").exists());
 
     // ---- Python: rosbags and mcap + mcap-ros2-support.
     let types: BTreeMap<String, String> = ringpack::ros::bag::node_topics()

@@ -439,15 +439,18 @@ fn groove_oil_leaving_its_volume_is_one_warning_and_the_samples_go_on() {
     assert!(groove_oil(&ev).is_empty(), "{:#?}", groove_oil(&ev));
     assert_eq!(rig.core.counters.warnings, 0);
 
-    // a top groove started at 99 % goes above 100 % once in the first cycle (at 255 deg,
-    // `ringpack simulate` at 6 cells) and stays above: one warning, no return
-    // (with the thesis' fixed inner reservoirs: the example files bound their grooves)
+    // a top groove started at 99 % with flooded (fixed 40 um) inner reservoirs goes above
+    // 100 % once in the first cycle (at 4.5 deg, `ringpack simulate --cells 6`, max 104.5 %)
+    // and stays above: one warning, no return (with the thesis' fixed inner reservoirs:
+    // the example files bound their grooves)
     let mut rig = Rig::with(&[
         (
             "rings.top.inner_reservoirs_follow_groove_oil",
             Value::from(false),
         ),
         ("rings.top.initial_groove_oil_fill", Value::from(0.99)),
+        ("rings.top.reservoirs.tid_m", Value::from(40e-6)),
+        ("rings.top.reservoirs.bid_m", Value::from(40e-6)),
     ]);
     let ev = one_cycle(&mut rig);
     let d = groove_oil(&ev);
@@ -463,25 +466,25 @@ fn groove_oil_leaving_its_volume_is_one_warning_and_the_samples_go_on() {
     assert_eq!(rig.core.counters.warnings, 1);
     assert_eq!(rig.core.counters.rejected, 0);
 
-    // an empty top groove with fixed 40 um TID/BID reservoirs goes below 0 at once
+    // an empty second groove with fixed 40 um TID/BID reservoirs goes below 0 at once
     let mut rig = Rig::with(&[
         (
-            "rings.top.inner_reservoirs_follow_groove_oil",
+            "rings.second.inner_reservoirs_follow_groove_oil",
             Value::from(false),
         ),
-        ("rings.top.initial_groove_oil_fill", Value::from(0.0)),
-        ("rings.top.reservoirs.tid_m", Value::from(40e-6)),
-        ("rings.top.reservoirs.bid_m", Value::from(40e-6)),
+        ("rings.second.initial_groove_oil_fill", Value::from(0.0)),
+        ("rings.second.reservoirs.tid_m", Value::from(40e-6)),
+        ("rings.second.reservoirs.bid_m", Value::from(40e-6)),
     ]);
     let ev = one_cycle(&mut rig);
     let d = groove_oil(&ev);
     assert_eq!(d.len(), 1, "{d:#?}");
     assert_eq!(d[0].level, DiagnosticStatus::WARN);
     assert!(
-        d[0].message.contains("the top groove's oil is below 0")
+        d[0].message.contains("the second groove's oil is below 0")
             && d[0]
                 .message
-                .contains("rings.top.inner_reservoirs_follow_groove_oil: true"),
+                .contains("rings.second.inner_reservoirs_follow_groove_oil: true"),
         "{}",
         d[0].message
     );

@@ -248,17 +248,18 @@ fn overfilled_and_dry_grooves_are_warned_about() {
         assert!(0.0 <= lo && lo <= hi && hi <= 1.0, "{r}");
     }
 
-    // an empty top groove with 40 um TID/BID reservoirs: they feed its flanks oil it does
-    // not hold, and its inventory goes below 0
+    // an empty second groove with fixed 40 um TID/BID reservoirs: they feed its flanks oil
+    // it does not hold, and its inventory goes below 0 (to -152 % in the first cycle at 6
+    // cells)
     let out = fresh_dir("simulate_dry_groove");
     let run = simulate_hd(
         "6",
         &out,
         &[
-            "rings.top.initial_groove_oil_fill=0.0",
-            "rings.top.reservoirs.tid_m=40e-6",
-            "rings.top.reservoirs.bid_m=40e-6",
-            "rings.top.inner_reservoirs_follow_groove_oil=false",
+            "rings.second.initial_groove_oil_fill=0.0",
+            "rings.second.reservoirs.tid_m=40e-6",
+            "rings.second.reservoirs.bid_m=40e-6",
+            "rings.second.inner_reservoirs_follow_groove_oil=false",
         ],
     );
     let stdout = String::from_utf8_lossy(&run.stdout);
@@ -266,8 +267,8 @@ fn overfilled_and_dry_grooves_are_warned_about() {
     let warned = warnings(&stdout);
     assert_eq!(warned.len(), 1, "{stdout}");
     assert!(
-        warned[0].contains("the top groove's oil went below 0")
-            && warned[0].contains("rings.top.inner_reservoirs_follow_groove_oil: true"),
+        warned[0].contains("the second groove's oil went below 0")
+            && warned[0].contains("rings.second.inner_reservoirs_follow_groove_oil: true"),
         "{stdout}"
     );
 }

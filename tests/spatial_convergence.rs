@@ -16,7 +16,18 @@
 
 use std::path::Path;
 
-use ringpack::io::config::Config;
+use ringpack::io::config::{parse_override, Config};
+
+/// The case of the measurements in docs/model.md: the synthetic cylinder pressure,
+/// cavities at 0 Pa, an untwisted second ring, fixed inner reservoirs.
+const PINNED_CASE: [&str; 6] = [
+    "cylinder_pressure.source=synthetic",
+    "oil.cavitation.model=vacuum",
+    "rings.second.static_twist_rad=0.0",
+    "rings.top.inner_reservoirs_follow_groove_oil=false",
+    "rings.second.inner_reservoirs_follow_groove_oil=false",
+    "rings.oil_control.inner_reservoirs_follow_groove_oil=false",
+];
 use ringpack::io::trace::load_engine_cycle;
 use ringpack::physics::geometry::GRADED_FLANK_GRID_CLUSTERING;
 use ringpack::run::accuracy::record_cycles;
@@ -24,7 +35,14 @@ use ringpack::run::figures::CycleFigures;
 
 fn run(cells: usize) -> CycleFigures {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/hd_diesel_baseline.yaml");
-    let mut cfg = Config::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    // the discretisation is judged on one fixed case: the HD baseline with the inputs its
+    // measurements were made with (docs/model.md, "Spatial convergence")
+    let overrides: Vec<_> = PINNED_CASE
+        .iter()
+        .map(|o| parse_override(o).unwrap_or_else(|e| panic!("{e}")))
+        .collect();
+    let mut cfg = Config::load_layered(std::slice::from_ref(&path), &overrides, "ringpack")
+        .unwrap_or_else(|e| panic!("{e}"));
     cfg.solver.cells_per_flank = cells;
     cfg.solver.flank_grid_clustering = GRADED_FLANK_GRID_CLUSTERING;
     let cycle = load_engine_cycle(&cfg.engine_cycle, &cfg.base_dir).expect("engine cycle");

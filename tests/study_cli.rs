@@ -479,19 +479,25 @@ fn a_failed_case_is_recorded_and_the_others_finish() {
         "{e}"
     );
     assert!(!out2.exists(), "nothing written");
-    // until_periodic is parsed and refused
+    // until_periodic runs each case through simulate's periodic test, at most max_cycles
     let up = write_plan(
         &dir,
         "up.yaml",
-        "until_periodic: {max_cycles: 10, tolerance: 1.0e-3}\n",
+        "until_periodic: {max_cycles: 2, tolerance: 1.0e-3}\nset:\n  solver.cells_per_flank: 6\n",
     );
-    let run = plan_study(&[os("--plan"), up.as_os_str(), os("--out"), out2.as_os_str()]);
-    assert_eq!(run.status.code(), Some(2));
+    let out3 = dir.join("out3");
+    let run = plan_study(&[os("--plan"), up.as_os_str(), os("--out"), out3.as_os_str()]);
     let e = String::from_utf8_lossy(&run.stderr);
-    assert!(
-        e.contains("until_periodic: not supported in this build"),
-        "{e}"
-    );
+    assert!(run.status.success(), "{e}");
+    let table = std::fs::read_to_string(out3.join("study.csv")).expect("study.csv");
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let row: Vec<&str> = lines.next().expect("one case").split(',').collect();
+    let at = |c: &str| header.iter().position(|h| *h == c).map(|k| row[k]);
+    assert_eq!(at("status"), Some("ok"), "{table}");
+    let cycles: u32 = at("cycles").and_then(|c| c.parse().ok()).expect("cycles");
+    assert!((1..=2).contains(&cycles), "{table}");
+    assert!(at("periodic").is_some(), "{table}");
 }
 
 #[test]

@@ -282,8 +282,23 @@ pub fn list_text() -> String {
             "{:<18} thesis {}\n{:<18} {}; {} cycles per case, config/{}\n",
             st.name, st.section, "", st.about, st.cycles, st.config
         ));
+        if !st.overrides.is_empty() {
+            s.push_str(&format!(
+                "{:<18} every case: -p {}\n",
+                "",
+                st.overrides.join(" -p ")
+            ));
+        }
         for c in &st.cases {
             s.push_str(&format!("{:<18}   {:<20} {}\n", "", c.name, c.label));
+            if !c.overrides.is_empty() {
+                s.push_str(&format!(
+                    "{:<18}   {:<20} -p {}\n",
+                    "",
+                    "",
+                    c.overrides.join(" -p ")
+                ));
+            }
         }
     }
     s
@@ -1057,6 +1072,11 @@ mod tests {
                 assert!(parse_override(o).is_ok(), "{}: {o}", s.name);
             }
             assert!(list_text().contains(s.name));
+            for c in &s.cases {
+                for o in &c.overrides {
+                    assert!(list_text().contains(o.as_str()), "{o} not listed");
+                }
+            }
         }
         assert!(find_study("nope").is_err());
     }

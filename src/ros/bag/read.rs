@@ -25,7 +25,10 @@
 //! profiles (every `node.profile_every_n`-th sample) the clearance of every cell. A flank's
 //! clearance is `offset(x) + s (z + a x)` (`s` = +1 lower, −1 upper flank; `x` from the ring's
 //! radial mid-width; `physics::geometry`), so with the mid-flank clearance `c_p` at a profile
-//! sample `p` (the middle cell, or the mean of the two middle cells: cells are uniform)
+//! sample `p` (the middle cell, or the mean of the two middle cells; where the flank's cut ends are faces
+//! the cells are not all equal, and this is off mid-flank by up to a cell's width: the
+//! reconstruction is then off by the twist times that offset, 1.6 µm for the -6 mrad second
+//! ring of the example file)
 //! every sample's is `c_p + s ((z − z_p) + (a − a_p) x_mid)`. `x_mid` (the overlap's middle,
 //! from the mid-width) is fitted by least squares over the pairs of profile samples; with no
 //! twist change among them it is taken as 0. The rows use the latest profile sample before

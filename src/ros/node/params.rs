@@ -527,7 +527,12 @@ mod tests {
     fn brace_groups_of_a_documented_key_expand() {
         assert_eq!(
             expand_braces("m.{intake,exhaust}.{first,second}_a"),
-            ["m.intake.first_a", "m.intake.second_a", "m.exhaust.first_a", "m.exhaust.second_a"]
+            [
+                "m.intake.first_a",
+                "m.intake.second_a",
+                "m.exhaust.first_a",
+                "m.exhaust.second_a"
+            ]
         );
         assert_eq!(expand_braces("plain.key"), ["plain.key"]);
     }
